@@ -7,6 +7,7 @@ set(HOST_SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 
 doppel_add_library(model
   SOURCES src/model/rotvec.cpp src/model/human_model.cpp src/model/anthropometry.cpp
+          src/model/body_shape.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS glm::glm)
 
@@ -20,6 +21,7 @@ doppel_add_library(solve
 doppel_add_library(io
   SOURCES src/io/json_util.cpp src/io/bvh.cpp src/io/joint_map.cpp src/io/marker_set_file.cpp
           src/io/marker_jsonl.cpp src/io/posture_jsonl.cpp src/io/receiver.cpp src/io/udp_sender.cpp
+          src/io/body_shapes.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::solve doppel::model doppel::common nlohmann_json::nlohmann_json)
 
@@ -28,13 +30,13 @@ doppel_add_library(fake
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::io doppel::solve doppel::model)
 
-foreach(app doppel_fake doppel_solve doppel_eval)
+foreach(app doppel_fake doppel_solve doppel_eval doppel_body_shape)
   string(REPLACE "_" "-" exe ${app})
   add_executable(${exe} apps/${app}.cpp)
   target_link_libraries(${exe} PRIVATE doppel::fake doppel::io doppel::solve doppel::model)
   doppel_warnings(${exe})
 endforeach()
-foreach(exe doppel-fake doppel-solve doppel-eval)
+foreach(exe doppel-fake doppel-solve doppel-eval doppel-body-shape)
   target_compile_definitions(${exe} PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endforeach()
 

@@ -3,6 +3,7 @@
 #include <cassert>
 
 #include "model/anthropometry.hpp"
+#include "model/body_shape.hpp"
 
 namespace doppel::model {
 
@@ -80,44 +81,44 @@ double massFraction(int segment)
 
 Skeleton makeSkeleton(const Proportions &p)
 {
+	const BodyShape b = p.body == BodyModel::Published ? publishedBodyShape() : cmuMeanBodyShape();
 	const double h = p.stature;
-	const double t = h * p.torsoScale, a = h * p.armScale, l = h * p.legScale;
+	const double t = h * p.torsoScale, a = h * p.armScale, l = h * p.legScale, w = h * p.widthScale;
 	Skeleton s;
 	s.mass = p.mass;
 	auto &o = s.offset;
-	// Published proportions only (see anthropometry.hpp for the sources);
-	// nothing here is fitted to the motion clips the tests use.
-	const Anthropometry an = anthropometry(h, p.legScale);
+	auto mirror = [](const Vec3 &v) { return Vec3(-v.x, v.y, v.z); };
 	o[kAbdomen] = Vec3(0.0, 0.0, 0.0); // lumbar pivot at the pelvis origin
-	o[kChest] = Vec3(0.0, an.chestAbovePelvis * p.torsoScale, 0.0);
-	o[kHead] = Vec3(0.0, an.neckAboveChest * p.torsoScale, 0.0);
-	// Clavicles start at the sternoclavicular joints, which flank the
-	// suprasternal notch: the head origin's level, not the chest origin's.
-	// The shoulder joint centres stay where the proportions put them.
+	o[kChest] = b.chest * t;
+	o[kHead] = b.neck * t;
+	// Clavicles start at the head origin (the sternoclavicular joints flank
+	// the suprasternal notch; CMU's clavicles start at its neck joint).
 	o[kLClavicle] = o[kHead];
 	o[kRClavicle] = o[kHead];
-	o[kLUpperArm] = Vec3(an.shoulder.x * p.widthScale, an.shoulder.y * p.torsoScale, an.shoulder.z) - o[kLClavicle];
-	o[kRUpperArm] = Vec3(-an.shoulder.x * p.widthScale, an.shoulder.y * p.torsoScale, an.shoulder.z) - o[kRClavicle];
-	o[kLForearm] = Vec3(kUpperArmPerH * a, 0.0, 0.0);
-	o[kRForearm] = Vec3(-kUpperArmPerH * a, 0.0, 0.0);
-	o[kLHand] = Vec3(kForearmPerH * a, 0.0, 0.0);
-	o[kRHand] = Vec3(-kForearmPerH * a, 0.0, 0.0);
-	o[kLThigh] = Vec3(an.hip.x * p.widthScale, an.hip.y, an.hip.z);
-	o[kRThigh] = Vec3(-an.hip.x * p.widthScale, an.hip.y, an.hip.z);
-	o[kLShin] = Vec3(0.0, -kThighPerH * l, 0.0);
-	o[kRShin] = Vec3(0.0, -kThighPerH * l, 0.0);
-	o[kLFoot] = Vec3(0.0, -kShankPerH * l, 0.0);
-	o[kRFoot] = Vec3(0.0, -kShankPerH * l, 0.0);
-	o[kLToe] = an.toe;
-	o[kRToe] = an.toe;
+	const Vec3 shoulder(b.shoulder.x * w, b.shoulder.y * t, b.shoulder.z * h);
+	o[kLUpperArm] = shoulder;
+	o[kRUpperArm] = mirror(shoulder);
+	o[kLForearm] = Vec3(b.upperArm * a, 0.0, 0.0);
+	o[kRForearm] = Vec3(-b.upperArm * a, 0.0, 0.0);
+	o[kLHand] = Vec3(b.forearm * a, 0.0, 0.0);
+	o[kRHand] = Vec3(-b.forearm * a, 0.0, 0.0);
+	const Vec3 hip(b.hip.x * w, b.hip.y * h, b.hip.z * h);
+	o[kLThigh] = hip;
+	o[kRThigh] = mirror(hip);
+	o[kLShin] = Vec3(0.0, -b.thigh * l, 0.0);
+	o[kRShin] = Vec3(0.0, -b.thigh * l, 0.0);
+	o[kLFoot] = Vec3(0.0, -b.shin * l, 0.0);
+	o[kRFoot] = Vec3(0.0, -b.shin * l, 0.0);
+	o[kLToe] = b.toe * h;
+	o[kRToe] = mirror(b.toe * h);
 	// Tips: children's origins, or the ends of leaf segments.
 	for (int i = 1; i < kSegmentCount; ++i)
 		s.tip[kParents[i]] = o[i];
 	s.tip[kChest] = o[kHead];
-	s.tip[kHead] = Vec3(0.0, kHeadNeckPerH * t, 0.0);
-	s.tip[kLHand] = Vec3(kHandPerH * a, 0.0, 0.0);
-	s.tip[kRHand] = Vec3(-kHandPerH * a, 0.0, 0.0);
-	s.tip[kLToe] = Vec3(0.0, 0.0, kFootPerH * h - an.toe.z - kHeelBehindAnklePerH * h);
+	s.tip[kHead] = Vec3(0.0, b.headTip * t, 0.0);
+	s.tip[kLHand] = Vec3(b.hand * a, 0.0, 0.0);
+	s.tip[kRHand] = Vec3(-b.hand * a, 0.0, 0.0);
+	s.tip[kLToe] = Vec3(0.0, 0.0, b.toeTip * h);
 	s.tip[kRToe] = s.tip[kLToe];
 	s.tip[kPelvis] = o[kLThigh] * Vec3(0.0, 1.0, 1.0); // midway between the hips
 	s.tip[kAbdomen] = o[kChest];

@@ -71,6 +71,12 @@ struct Skeleton {
 // Winter 2009 fig. 4.1, de Leva 1996, Hara et al. 2016). Used as the prior for
 // performer calibration and by the scripted performers. Optional per-part
 // scales change the proportions.
+// Which body shape (model/body_shape.hpp) the proportions scale.
+enum class BodyModel {
+	CmuMean,   // mean of the CMU motion-capture subjects' skeletons (default)
+	Published, // published anthropometry (Winter, de Leva, Hara)
+};
+
 struct Proportions {
 	double stature = 1.70;
 	double armScale = 1.0;   // upper arm, forearm, hand
@@ -78,6 +84,7 @@ struct Proportions {
 	double torsoScale = 1.0; // spine and head
 	double widthScale = 1.0; // shoulder and hip width
 	double mass = 70.0;
+	BodyModel body = BodyModel::CmuMean;
 };
 Skeleton makeSkeleton(const Proportions &p);
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "model/anthropometry.hpp"
+#include "model/body_shape.hpp"
 
 namespace doppel::solve {
 
@@ -68,7 +69,8 @@ struct Sample {
 // Measured from the head origin, the reading rests on the same nominal
 // cluster offset the solver places the head with. On a real booth the two
 // agree only if the nominal offset fits the player's head.
-double statureFromHead(const std::vector<Sample> &samples, const MarkerSet &set, int headCl)
+double statureFromHead(const std::vector<Sample> &samples, const MarkerSet &set, int headCl,
+		       const BodyShape &body)
 {
 	auto lfoot = set.singleMarkerOn(kLFoot), rfoot = set.singleMarkerOn(kRFoot);
 	struct Row {
@@ -112,7 +114,7 @@ double statureFromHead(const std::vector<Sample> &samples, const MarkerSet &set,
 			standing.push_back(above);
 	}
 	double neck = percentileOf(standing.size() >= 10 ? standing : all, 0.9);
-	return neck / (kNeckHeightPerH - kAnkleHeightPerH);
+	return neck / body.neckAboveAnkle;
 }
 
 } // namespace
@@ -165,7 +167,9 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 	// where the chest origin sits on the thorax differs between skeletons,
 	// e.g. CMU Spine is ~0.14 m above Hips where the published proportions
 	// put the xiphoid ~0.27 m above the pelvis origin.)
-	double stature = headCl ? statureFromHead(samples, set, *headCl) : 0.0;
+	const bool published = options.prior.body == BodyModel::Published;
+	const BodyShape body = published ? publishedBodyShape() : cmuMeanBodyShape();
+	double stature = headCl ? statureFromHead(samples, set, *headCl, body) : 0.0;
 	const bool statureMeasured = stature > 0.0;
 	if (!statureMeasured)
 		stature = options.prior.stature;
@@ -181,15 +185,11 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 	if (nNeck > 0) {
 		sk.offset[kHead] = neck / static_cast<double>(nNeck);
 		sk.tip[kChest] = sk.offset[kHead];
-		// The clavicles start at the suprasternale, the head origin's level
-		// (as in makeSkeleton); the shoulder joint centres stay where the
-		// prior puts them in the chest frame.
-		for (int clav : {kLClavicle, kRClavicle}) {
-			Vec3 shoulder = sk.offset[clav] + sk.offset[clav + 1];
+		// The clavicles start at the head origin (as in makeSkeleton), and
+		// the shoulder joint centres keep the body shape's place relative
+		// to it: the measured landmark nearest to them.
+		for (int clav : {kLClavicle, kRClavicle})
 			sk.offset[clav] = sk.offset[kHead];
-			sk.offset[clav + 1] = shoulder - sk.offset[clav];
-			sk.tip[clav] = sk.offset[clav + 1];
-		}
 	}
 
 	CalibrationReport rep;
@@ -239,18 +239,23 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 		// Legs: measured directly (the spine says little about leg length).
 		// The hip joint centre the distance is measured from depends on the
 		// leg length [Ha], so measure, place the hip, and measure again.
+		// The CMU body shape places the hip for the stature (makeSkeleton),
+		// the published one from the leg length [Ha].
 		double leg0 = glm::length(sk.offset[shin]) + glm::length(sk.offset[foot]);
 		double leg = leg0;
-		for (int iter = 0; iter < 2; ++iter) {
+		for (int iter = 0; iter < (published ? 2 : 1); ++iter) {
 			measureLeg();
 			if (legD.empty())
 				break;
 			leg = std::clamp(percentileOf(legD, options.percentile) * options.legBentCorrection, 0.6, 1.3);
-			Vec3 hip = hipJointCentre(leg, pr.stature);
-			sk.offset[thigh] = side == 0 ? hip : Vec3(-hip.x, hip.y, hip.z);
+			if (published) {
+				Vec3 hip = hipJointCentre(leg, pr.stature);
+				sk.offset[thigh] = side == 0 ? hip : Vec3(-hip.x, hip.y, hip.z);
+			}
 		}
-		sk.offset[shin] = Vec3(0.0, -kThighPerLeg * leg, 0.0);
-		sk.offset[foot] = Vec3(0.0, -(1.0 - kThighPerLeg) * leg, 0.0);
+		const double thighPerLeg = body.thigh / (body.thigh + body.shin);
+		sk.offset[shin] = Vec3(0.0, -thighPerLeg * leg, 0.0);
+		sk.offset[foot] = Vec3(0.0, -(1.0 - thighPerLeg) * leg, 0.0);
 		sk.tip[kPelvis] = sk.offset[thigh] * Vec3(0.0, 1.0, 1.0);
 		sk.tip[thigh] = sk.offset[shin];
 		sk.tip[shin] = sk.offset[foot];
@@ -265,7 +270,8 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 		// 60 degrees of straight (2 cos 30 = 0.87 for equal halves); the
 		// longest reach then is the arm (a prior longer than the reach would
 		// bend the elbow where there is no bend).
-		double arm = options.armPerH * pr.stature * pr.armScale;
+		const double armPerH = options.armPerH > 0.0 ? options.armPerH : body.upperArm + body.forearm;
+		double arm = armPerH * pr.stature * pr.armScale;
 		if (!armD.empty()) {
 			// A straight arm puts the marker beyond the wrist by the part of
 			// its offset that lies along the hand.
@@ -277,8 +283,9 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 		}
 		arm = std::clamp(arm, 0.35, 0.95);
 		const double sx = side == 0 ? 1.0 : -1.0;
-		sk.offset[fore] = Vec3(sx * kUpperArmPerArm * arm, 0.0, 0.0);
-		sk.offset[hand] = Vec3(sx * (1.0 - kUpperArmPerArm) * arm, 0.0, 0.0);
+		const double upperPerArm = body.upperArm / (body.upperArm + body.forearm);
+		sk.offset[fore] = Vec3(sx * upperPerArm * arm, 0.0, 0.0);
+		sk.offset[hand] = Vec3(sx * (1.0 - upperPerArm) * arm, 0.0, 0.0);
 		sk.tip[upper] = sk.offset[fore];
 		sk.tip[fore] = sk.offset[hand];
 		rep.armLength[side] = arm;

@@ -46,9 +46,10 @@ struct CalibrationOptions {
 	// at mid-stance), so the longest flat-foot hip-ankle distance is short of
 	// the leg by about 1.5 %: 2 cos(10 deg) = 1.97 for two equal bones of 1.
 	double legBentCorrection = 1.015;
-	// Prior arm length (shoulder to wrist joint centres) per stature:
-	// Winter's upper arm + forearm, 0.332 H.
-	double armPerH = model::kUpperArmPerH + model::kForearmPerH;
+	// Prior arm length (shoulder to wrist joint centres) per stature; 0 =
+	// the prior body shape's upper arm + forearm (CMU mean 0.320 H,
+	// Winter 0.332 H).
+	double armPerH = 0.0;
 	// A reach of at least this times the prior arm means the elbow came
 	// within about 60 deg of straight (2 cos 30 deg = 1.73 for two equal
 	// bones of 1): the longest reach then measures the arm.

@@ -124,7 +124,7 @@ std::string CalibrationReport::summary() const
 	std::ostringstream ss;
 	ss.precision(3);
 	ss << "calibration: " << framesUsed << " frames, stature " << stature << " m ("
-	   << (statureMeasured ? "measured" : "prior, never upright") << ", scale " << scale << "), legs "
+	   << (statureMeasured ? "measured" : statureFromTrunk ? "from the trunk, never upright" : "prior, never upright") << ", scale " << scale << "), legs "
 	   << legLength[0] << "/" << legLength[1] << " m, arms " << armLength[0] << "/"
 	   << armLength[1] << " m";
 	return ss.str();
@@ -171,8 +171,19 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 	const BodyShape body = published ? publishedBodyShape() : cmuMeanBodyShape();
 	double stature = headCl ? statureFromHead(samples, set, *headCl, body) : 0.0;
 	const bool statureMeasured = stature > 0.0;
-	if (!statureMeasured)
-		stature = options.prior.stature;
+	bool statureFromTrunk = false;
+	if (!statureMeasured) {
+		// Never upright (lying, crawling): the trunk's length, pelvis origin
+		// to chest origin to head origin, against the body shape's, when the
+		// head cluster was seen; else the prior's stature.
+		const double shapeTrunk = glm::length(body.chest) + glm::length(body.neck);
+		if (nNeck > 0 && shapeTrunk > 0.0) {
+			stature = (glm::length(spine) + glm::length(neck / static_cast<double>(nNeck))) / shapeTrunk;
+			statureFromTrunk = true;
+		} else {
+			stature = options.prior.stature;
+		}
+	}
 	double scale = std::clamp(stature / options.prior.stature, 0.6, 1.5);
 	Proportions pr = options.prior;
 	pr.stature *= scale;
@@ -197,6 +208,7 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 	rep.scale = scale;
 	rep.stature = pr.stature;
 	rep.statureMeasured = statureMeasured;
+	rep.statureFromTrunk = statureFromTrunk;
 	// Limb lengths from the longest root-to-end distances.
 	for (int side = 0; side < 2; ++side) {
 		const int thigh = kLThigh + 4 * side, shin = thigh + 1, foot = thigh + 2;

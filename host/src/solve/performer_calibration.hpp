@@ -60,7 +60,8 @@ struct CalibrationReport {
 	int framesUsed = 0;
 	double scale = 1.0;              // stature / prior stature (clamped 0.6-1.5)
 	double stature = 0.0;            // metres, = scale * prior stature
-	bool statureMeasured = false;    // false: never upright, the prior's
+	bool statureMeasured = false;    // false: never upright, then
+	bool statureFromTrunk = false;   // from the trunk's length, or the prior's
 	double legLength[2] = {0, 0};    // thigh + shin, metres
 	double armLength[2] = {0, 0};    // upper arm + forearm, metres
 	std::string summary() const;     // one line

@@ -1,7 +1,7 @@
-// model/anthropometry.hpp - published adult body proportions: the prior the
-// performer calibration falls back on where the markers cannot measure, and
-// the body of the scripted performers. Nothing here is fitted to the motion
-// clips the tests use.
+// model/anthropometry.hpp - published adult body proportions: the body
+// shape BodyModel::Published (model/body_shape.hpp) is built from, an
+// alternative to the default CMU mean shape. Nothing here is fitted to the
+// motion clips the tests use.
 //
 // Sources:
 //  [W]  D. A. Winter, Biomechanics and Motor Control of Human Movement, 4th

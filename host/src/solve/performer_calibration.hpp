@@ -2,25 +2,29 @@
 // a few seconds of live marker frames in any standing or moving pose (no
 // T-pose needed).
 //
-// What is measured, and how:
+// What is measured, and how (the body shape is the prior's, by default the
+// CMU mean of model/body_shape.hpp):
 //  - spine: the chest origin in the pelvis frame and the head origin in the
 //    chest frame, averaged over the window (both come straight from the
 //    cluster poses and the marker set's nominal cluster offsets);
 //  - stature: the head origin's height above the flat feet while standing
-//    (from the head cluster pose) over the published neck height
-//    (model/anthropometry.hpp, kNeckHeightPerH); the prior's stature if the
-//    window never shows the performer upright. It sets the
-//    shoulder joint centres (Winter's shoulder width and height), which no
-//    marker sees, and the limb splits;
+//    (from the head cluster pose) over the body shape's (neckAboveAnkle);
+//    if the window never shows the performer upright, the trunk's length
+//    (pelvis to chest to head origins) over the body shape's, or the prior's
+//    stature without a head cluster. Stature scales the body shape where no
+//    marker measures: the shoulder joint centres (placed from the measured
+//    head origin, the landmark nearest to them), the hip joint centres, the
+//    limb splits and the toes;
 //  - leg length (hip to ankle): the longest hip-to-ankle distance seen while
 //    the foot is flat on the floor (legs are near straight then in standing
-//    and walking), plus legBentCorrection; the hip joint centre it is
-//    measured from follows from the leg length itself (Hara et al. 2016
-//    regression), so the two are iterated; split 49.9 % thigh (Winter);
-//  - arm length (shoulder to wrist): the published arm/stature ratio, or the
-//    longest shoulder-to-wrist distance seen when that shows a near-straight
-//    arm (straightArmReach); split 56 % upper arm (Winter).
-// Nothing is fitted to the motion clips the tests use.
+//    and walking), plus legBentCorrection; with the published body shape the
+//    hip joint centre follows from the leg length (Hara et al. 2016
+//    regression), so the two are iterated;
+//  - arm length (shoulder to wrist): the body shape's arm/stature ratio, or
+//    the longest shoulder-to-wrist distance seen when that shows a
+//    near-straight arm (straightArmReach).
+// Nothing is fitted to the motion clips the tests use: the CMU mean body
+// shape is averaged over other subjects (data/skeletons/cmu/README.md).
 // Marker offsets are taken from the marker set as given.
 #pragma once
 

@@ -130,8 +130,9 @@ Posture ScriptedPerformer::posture(double t) const
 		ankle.y = ankleHeight_ + lift[s];
 		solve::TwoBoneChain chain{sk.offset[thigh + 1], sk.offset[thigh + 2], Vec3(0, 0, -1), 2.6};
 		// Same swivel as the solver's default performer model.
-		auto ik = solve::solveTwoBone(chain, pose.position[thigh], ankle,
-					      pose.rotation[kPelvis] * solve::PerformerModel{}.kneePole[s]);
+		const Vec3 pole = solve::swivelPole(solve::PerformerModel{}.knee[s],
+						    glm::conjugate(pose.rotation[kPelvis]) * (ankle - pose.position[thigh]));
+		auto ik = solve::solveTwoBone(chain, pose.position[thigh], ankle, pose.rotation[kPelvis] * pole);
 		m.joints[thigh - 1] = quatToRotvec(glm::conjugate(pose.rotation[kPelvis]) * ik.upper);
 		m.joints[thigh] = quatToRotvec(glm::conjugate(ik.upper) * ik.lower);
 		Quat foot = solve::levelFoot(ik.upper, chain.bone1, pose.rotation[kPelvis]);
@@ -143,7 +144,7 @@ Posture ScriptedPerformer::posture(double t) const
 		Vec3 shoulder = pose.position[upper];
 		Vec3 wrist = shoulder + pose.rotation[kChest] * hand[s];
 		solve::TwoBoneChain chain{sk.offset[upper + 1], sk.offset[upper + 2], Vec3(0, 0, 1), 2.6};
-		Vec3 pole = pose.rotation[kChest] * solve::PerformerModel{}.elbowPole[s];
+		Vec3 pole = pose.rotation[kChest] * solve::swivelPole(solve::PerformerModel{}.elbow[s], hand[s]);
 		auto ik = solve::solveTwoBone(chain, shoulder, wrist, pole);
 		m.joints[upper - 1] = quatToRotvec(glm::conjugate(pose.rotation[upper - 1]) * ik.upper);
 		m.joints[upper] = quatToRotvec(glm::conjugate(ik.upper) * ik.lower);

@@ -39,6 +39,23 @@ double levelYaw(const Vec3 &hingeAxisWorld, const Quat &fallback)
 
 } // namespace
 
+Vec3 swivelPole(const Swivel &swivel, const Vec3 &limbDirection)
+{
+	const Vec3 rest = glm::normalize(swivel.restDirection);
+	// The rest pole's part across the rest direction (the part along it
+	// does not choose a side).
+	Vec3 pole = swivel.restPole - glm::dot(swivel.restPole, rest) * rest;
+	double len = glm::length(limbDirection);
+	if (len < 1e-9)
+		return pole;
+	Vec3 d = limbDirection / len;
+	Vec3 axis = glm::cross(rest, d);
+	double s = glm::length(axis), c = glm::dot(rest, d);
+	if (s < 1e-9)
+		return c > 0.0 ? pole : -pole;
+	return glm::angleAxis(std::atan2(s, c), axis / s) * pole;
+}
+
 double jointLimit(int joint) { return kLimits[joint]; }
 
 Quat levelFoot(const Quat &thighWorld, const Vec3 &thighBone, const Quat &pelvisWorld)
@@ -272,7 +289,9 @@ void PoseSolver::solveArm(int side, Pose &pose, Posture &m, double t, double *co
 	}
 	const Vec3 h = performer_.markerSet.markers[mi].offsetInSegment;
 	TwoBoneChain chain{sk.offset[fore], sk.offset[hand], Vec3(0, 0, 1), kMaxFlex};
-	const Vec3 pole = pose.rotation[kChest] * performer_.elbowPole[side];
+	const Vec3 pole = pose.rotation[kChest] *
+			  swivelPole(performer_.elbow[side],
+				     glm::conjugate(pose.rotation[kChest]) * (marker - pose.position[upper]));
 	Quat rHand = haveLast_ ? lastEndRotation_[side] : pose.rotation[kChest];
 	TwoBoneResult ik{};
 	// The wrist sits behind the marker by the hand's (unknown) orientation:
@@ -320,7 +339,9 @@ void PoseSolver::solveLeg(int side, Pose &pose, Posture &m, double t, double *co
 	}
 	const Vec3 f = performer_.markerSet.markers[mi].offsetInSegment;
 	TwoBoneChain chain{sk.offset[shin], sk.offset[foot], Vec3(0, 0, -1), kMaxFlex};
-	const Vec3 pole = pose.rotation[kPelvis] * performer_.kneePole[side];
+	const Vec3 pole = pose.rotation[kPelvis] *
+			  swivelPole(performer_.knee[side],
+				     glm::conjugate(pose.rotation[kPelvis]) * (marker - pose.position[thigh]));
 	Quat rFoot = haveLast_ ? lastEndRotation_[2 + side]
 			       : glm::angleAxis(levelYaw(pose.rotation[kPelvis] * Vec3(1, 0, 0),
 							 pose.rotation[kPelvis]), Vec3(0, 1, 0));

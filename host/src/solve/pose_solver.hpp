@@ -3,10 +3,11 @@
 //   root from the pelvis cluster; spine (abdomen, chest) from the chest
 //   cluster; head from the head cluster; arms by two-bone IK from the
 //   shoulder (carried by the chest) to the wrist behind the hand marker,
-//   with a constant swivel (pole) direction in the chest frame and the hand
-//   orientation estimated from the elbow angle; legs by two-bone IK from
-//   the hip to the ankle behind the foot marker, knee swivel from the pelvis
-//   heading, feet kept level.
+//   with the swivel (where the elbow points) carried by the arm's direction
+//   in the chest frame (Swivel) and the hand orientation estimated from the
+//   elbow angle; legs by two-bone IK from the hip to the ankle behind the
+//   foot marker, the knee's swivel carried the same way in the pelvis frame,
+//   feet kept level.
 // Joint limits are applied. Missing inputs are predicted (constant velocity
 // for markers, held pose for clusters) for up to holdSeconds, with a
 // confidence per segment that decays while they are missing.
@@ -21,14 +22,42 @@
 
 namespace doppel::solve {
 
+// Swivel of an elbow or knee: where the middle joint points, as a function
+// of where the limb (root to end joint) points, both in the parent frame
+// (chest for arms, pelvis for legs). While the limb points along
+// restDirection the joint points to restPole; for any other direction the
+// rest pole is carried by the smallest rotation that takes restDirection
+// onto it. So a knee that points forward while the leg hangs points up when
+// the thigh is raised in front, as a knee does, where a constant direction
+// would put it on the wrong side (or leave it undefined) once the leg points
+// along it. The carried pole is undefined only for a limb pointing exactly
+// opposite restDirection.
+struct Swivel {
+	Vec3 restDirection{0.0, -1.0, 0.0};
+	Vec3 restPole{0.0, 0.0, 1.0};
+};
+// The pole (parent frame) for a limb pointing along limbDirection (parent
+// frame, any length; zero gives the rest pole).
+Vec3 swivelPole(const Swivel &swivel, const Vec3 &limbDirection);
+
 // Everything the solver knows about one performer.
 struct PerformerModel {
 	model::Skeleton skeleton;
 	MarkerSet markerSet; // marker offsets used by the solver
-	// Swivel: the direction (chest frame) the elbows point to, and the
-	// direction (pelvis frame) the knees point to. Index 0 = left, 1 = right.
-	std::array<Vec3, 2> elbowPole{Vec3(0.3, -1.0, -1.0), Vec3(-0.3, -1.0, -1.0)};
-	std::array<Vec3, 2> kneePole{Vec3(0.1, 0.0, 1.0), Vec3(-0.1, 0.0, 1.0)};
+	// Swivels, index 0 = left, 1 = right. Elbows: with the arm hanging
+	// 45 degrees forward the elbow points back and 8.5 degrees out (the
+	// relaxed arm of walking; the same rule then turns the elbow down and out
+	// for hands raised in front, a running arm or a guard). Knees: with the
+	// leg straight down the knee points forward and 5.7 degrees out.
+	// Measured on the CMU clips with their own skeletons
+	// (host_accuracy_test): against a constant elbow direction (down, back,
+	// out) the carried elbow lowered the p95 on all nine clips (e.g. 12.3
+	// instead of 14.6 cm on 140_03, 6.2 instead of 6.35 on 09_01); the carried
+	// knee changes the gait clips by under 0.2 cm either way.
+	std::array<Swivel, 2> elbow{Swivel{Vec3(0.0, -M_SQRT1_2, M_SQRT1_2), Vec3(0.15, 0.0, -1.0)},
+				    Swivel{Vec3(0.0, -M_SQRT1_2, M_SQRT1_2), Vec3(-0.15, 0.0, -1.0)}};
+	std::array<Swivel, 2> knee{Swivel{Vec3(0.0, -1.0, 0.0), Vec3(0.1, 0.0, 1.0)},
+				   Swivel{Vec3(0.0, -1.0, 0.0), Vec3(-0.1, 0.0, 1.0)}};
 	// Hand orientation from the elbow angle: the hand continues the forearm,
 	// flexed about the elbow's hinge axis by this many radians per radian of
 	// elbow flexion. 0 (a straight wrist) fits the CMU clips best: the hand

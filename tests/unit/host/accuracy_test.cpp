@@ -68,31 +68,30 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 // bar (no noise: median 3, p95 6; 2 mm + 5 % dropouts: median 4) does not
 // hold for it; 0 = the bar holds. The looser bounds are the measured figures
 // + a small margin (rounded up to 0.5 cm after adding 0.2 cm), regression
-// guards for known gaps, not targets:
-//  - markers p95, all clips: stature is now measured (head origin's standing
-//    height: subject 16 reads 1.66-1.75 m, the README's 1.7 m), but what the
-//    published proportions derive from it does not match the CMU skeletons:
-//    the shoulder joint centres sit 7-10 cm from CMU's (median per segment,
-//    DOPPEL_ACCURACY_SEGMENTS=1 prints them), the Hara hip centres 4-5.5 cm
-//    from CMU's hips, and the elbows follow the shoulders (3-13 cm). The
-//    arm length comes from a reach the clips never straighten fully
-//    (0.51-0.53 m read on subject 16, 0.59 m in its skeleton).
-//  - markers median 13_18, 140_03: the same prior on boxing's bent arms and
-//    on a player lying on the floor (140_03 is never upright in the first
-//    2 s, so it keeps the prior's 1.70 m).
-//  - skeleton p95 09_01, 13_18: the chest frame is CMU Spine, so CMU's own
-//    upper-thorax bend (Spine1) and elbows raised in the guard (constant
-//    swivel) land on the arms.
-//  - 140_03 lies on the floor, outside what a standing booth solver assumes
-//    (level feet, knees forward): a known limit.
+// guards for known gaps, not targets. Both medians hold on every clip.
+//  - markers p95, 16_27 (6.0), 08_04 (6.2), 09_01 (7.8), 16_36 (7.4), 13_18
+//    (7.4): the knees (shin origins, p95 9-16 cm). A leg that never
+//    straightens in the first 2 s (the right leg of subject 16 reaches 0.955
+//    of its 0.978 m in 16_47; running and the boxing stance keep the knees
+//    bent at every flat-foot frame) is measured from the flat-foot hip-ankle
+//    distance (+1.5 %) to within about +-3 cm, and near full extension the
+//    knee moves several times the leg-length error. The shoulder joint
+//    centres, which no marker sees, keep the CMU mean body shape's
+//    subject-to-subject scatter (upper arm origins 2-5 cm median).
+//  - skeleton p95 09_01, 13_18 (6.2, 6.3): the chest frame is CMU Spine, so
+//    CMU's own upper-thorax bend (Spine1) lands on the arms, and running and
+//    the guard swing the elbows off the carried swivel.
+//  - 140_03 lies on the floor for the whole clip, outside what a standing
+//    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
+//    (markers), 12 cm (skeleton); its stature comes from the trunk length.
 struct Clip {
 	const char *name;
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;
 };
 const Clip kClips[] = {
 	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 6.5, 0, 0},
-	{"08_04", 0, 6.5, 0, 0},       {"132_17", 0, 0, 0, 0},        {"09_01", 0, 8.5, 0, 7.0},
-	{"16_36", 0, 8.0, 0, 0},       {"13_18", 0, 8.0, 0, 7.0},     {"140_03", 3.5, 15.5, 0, 15.0},
+	{"08_04", 0, 6.5, 0, 0},       {"132_17", 0, 0, 0, 0},        {"09_01", 0, 8.0, 0, 6.5},
+	{"16_36", 0, 8.0, 0, 0},       {"13_18", 0, 8.0, 0, 6.5},     {"140_03", 0, 14.5, 0, 12.5},
 };
 
 void check(bool knownSkeleton)

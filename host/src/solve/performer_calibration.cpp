@@ -304,6 +304,9 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 	}
 	if (options.skeleton) {
 		sk = *options.skeleton;
+		// Known bones: only the end joints behind the markers are uncertain.
+		pm.legLengthSigma = 0.03;
+		pm.armLengthSigma = 0.03;
 		for (int side = 0; side < 2; ++side) {
 			const int thigh = kLThigh + 4 * side, upper = kLUpperArm + 4 * side;
 			rep.legLength[side] = glm::length(sk.offset[thigh + 1]) + glm::length(sk.offset[thigh + 2]);

@@ -288,7 +288,8 @@ void PoseSolver::solveArm(int side, Pose &pose, Posture &m, double t, double *co
 		return;
 	}
 	const Vec3 h = performer_.markerSet.markers[mi].offsetInSegment;
-	TwoBoneChain chain{sk.offset[fore], sk.offset[hand], Vec3(0, 0, 1), kMaxFlex};
+	TwoBoneChain chain{sk.offset[fore], sk.offset[hand], Vec3(0, 0, 1), kMaxFlex,
+			   performer_.armLengthSigma};
 	const Vec3 pole = pose.rotation[kChest] *
 			  swivelPole(performer_.elbow[side],
 				     glm::conjugate(pose.rotation[kChest]) * (marker - pose.position[upper]));
@@ -338,7 +339,8 @@ void PoseSolver::solveLeg(int side, Pose &pose, Posture &m, double t, double *co
 		return;
 	}
 	const Vec3 f = performer_.markerSet.markers[mi].offsetInSegment;
-	TwoBoneChain chain{sk.offset[shin], sk.offset[foot], Vec3(0, 0, -1), kMaxFlex};
+	TwoBoneChain chain{sk.offset[shin], sk.offset[foot], Vec3(0, 0, -1), kMaxFlex,
+			   performer_.legLengthSigma};
 	const Vec3 pole = pose.rotation[kPelvis] *
 			  swivelPole(performer_.knee[side],
 				     glm::conjugate(pose.rotation[kPelvis]) * (marker - pose.position[thigh]));

@@ -58,6 +58,16 @@ struct PerformerModel {
 				    Swivel{Vec3(0.0, -M_SQRT1_2, M_SQRT1_2), Vec3(-0.15, 0.0, -1.0)}};
 	std::array<Swivel, 2> knee{Swivel{Vec3(0.0, -1.0, 0.0), Vec3(0.1, 0.0, 1.0)},
 				   Swivel{Vec3(0.0, -1.0, 0.0), Vec3(-0.1, 0.0, 1.0)}};
+	// Relative uncertainty of each limb's reach (TwoBoneChain::lengthSigma):
+	// the leg measured to about +-3 cm of 1 m plus the ankle estimated 1-3 cm
+	// off behind the foot marker; the arm from a prior with 4.5 %
+	// subject-to-subject scatter (CMU subjects) or a reach. A known skeleton
+	// leaves the end estimate only (3 %). Measured on the CMU clips
+	// (host_accuracy_test, markers-only calibration): p95 lower on eight of
+	// nine clips than with exact IK (e.g. 08_04 6.18 -> 5.3 cm), boxing
+	// (13_18) 0.3 cm higher.
+	double legLengthSigma = 0.04;
+	double armLengthSigma = 0.05;
 	// Hand orientation from the elbow angle: the hand continues the forearm,
 	// flexed about the elbow's hinge axis by this many radians per radian of
 	// elbow flexion. 0 (a straight wrist) fits the CMU clips best: the hand

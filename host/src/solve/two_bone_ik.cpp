@@ -22,6 +22,27 @@ Vec3 anyPerpendicular(const Vec3 &u)
 	return glm::normalize(p - glm::dot(p, u) * u);
 }
 
+// Expected flexion (radians) of chains l1, l2 scaled by N(1, sigma^2)
+// reaching for a target dist away, each clamped to its own reach.
+double expectedFlex(double l1, double l2, double dist, double sigma)
+{
+	// Gauss-Hermite nodes and weights (physicists'), 7 points.
+	static constexpr double kNode[7] = {-2.651961356835233, -1.673551628767471, -0.816287882858965, 0.0,
+					    0.816287882858965,  1.673551628767471,  2.651961356835233};
+	static constexpr double kWeight[7] = {0.000971781245100, 0.054515582819127, 0.425607252610128,
+					      0.810264617556808, 0.425607252610128, 0.054515582819127,
+					      0.000971781245100};
+	double sum = 0.0, weights = 0.0;
+	for (int k = 0; k < 7; ++k) {
+		const double scale = std::max(0.5, 1.0 + std::sqrt(2.0) * sigma * kNode[k]);
+		const double a = l1 * scale, b = l2 * scale;
+		const double d = std::clamp(dist, 1e-6, a + b);
+		sum += kWeight[k] * std::acos(std::clamp((d * d - a * a - b * b) / (2.0 * a * b), -1.0, 1.0));
+		weights += kWeight[k];
+	}
+	return sum / weights;
+}
+
 } // namespace
 
 TwoBoneResult solveTwoBone(const TwoBoneChain &c, const Vec3 &root, const Vec3 &target,
@@ -36,6 +57,12 @@ TwoBoneResult solveTwoBone(const TwoBoneChain &c, const Vec3 &root, const Vec3 &
 	double minDist = std::sqrt(std::max(0.0, l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(c.maxFlex)));
 	double maxDist = l1 + l2;
 	double dd = std::clamp(dist, std::max(minDist, 1e-6), maxDist);
+	if (c.lengthSigma > 0.0 && l1 > 1e-9 && l2 > 1e-9) {
+		// The reach of the expected flexion (see TwoBoneChain::lengthSigma).
+		const double flex = std::min(expectedFlex(l1, l2, dist, c.lengthSigma), c.maxFlex);
+		dd = std::clamp(std::sqrt(std::max(0.0, l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(flex))),
+				std::max(minDist, 1e-6), maxDist);
+	}
 	r.reached = std::abs(dd - dist) < 1e-9;
 	// Swivel plane: v is the unit direction from the root-target line
 	// towards the middle joint.

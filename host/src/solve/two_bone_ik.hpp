@@ -16,6 +16,17 @@ struct TwoBoneChain {
 	                 // when the middle joint flexes: +Z (forward) for elbows,
 	                 // -Z for knees
 	double maxFlex;  // joint limit of the middle joint, radians (0 .. pi)
+	// Relative uncertainty (one sigma) of the chain's reach against the
+	// root-target distance: the bone lengths as calibrated and the target
+	// estimated behind a marker. 0 = exact IK. Otherwise the middle joint
+	// flexes by the expected flexion over chains scaled by N(1, sigma^2)
+	// (7-point Gauss-Hermite), and the end lands on the root-target line at
+	// the reach of that flexion. Near full extension, where flexion is most
+	// sensitive to the reach, an exact solve bends a straight knee for a leg
+	// measured 2 cm long and straightens a bent one for a leg measured short;
+	// the expected flexion halves such errors at the price of an end point a
+	// little off the target there.
+	double lengthSigma = 0.0;
 };
 
 struct TwoBoneResult {
@@ -32,6 +43,7 @@ struct TwoBoneResult {
 // direction (world): the middle joint goes to the pole's side of the
 // root-target line (the swivel). The middle joint is a hinge about
 // bone1 x bendDir. Out-of-reach targets are approached along the line.
+// With lengthSigma > 0 see TwoBoneChain::lengthSigma.
 TwoBoneResult solveTwoBone(const TwoBoneChain &chain, const Vec3 &root, const Vec3 &target,
 			   const Vec3 &pole);
 

@@ -69,18 +69,18 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 // hold for it; 0 = the bar holds. The looser bounds are the measured figures
 // + a small margin (rounded up to 0.5 cm after adding 0.2 cm), regression
 // guards for known gaps, not targets. Both medians hold on every clip.
-//  - markers p95, 16_27 (6.0), 08_04 (6.2), 09_01 (7.8), 16_36 (7.4), 13_18
-//    (7.4): the knees (shin origins, p95 9-16 cm). A leg that never
-//    straightens in the first 2 s (the right leg of subject 16 reaches 0.955
-//    of its 0.978 m in 16_47; running and the boxing stance keep the knees
-//    bent at every flat-foot frame) is measured from the flat-foot hip-ankle
-//    distance (+1.5 %) to within about +-3 cm, and near full extension the
-//    knee moves several times the leg-length error. The shoulder joint
-//    centres, which no marker sees, keep the CMU mean body shape's
-//    subject-to-subject scatter (upper arm origins 2-5 cm median).
-//  - skeleton p95 09_01, 13_18 (6.2, 6.3): the chest frame is CMU Spine, so
-//    CMU's own upper-thorax bend (Spine1) lands on the arms, and running and
-//    the guard swing the elbows off the carried swivel.
+//  - markers p95, 09_01 (7.2), 16_36 (7.0), 13_18 (7.7): the knees (shin
+//    origins, p95 9-13 cm). Running and the boxing stance keep the knees
+//    bent at every flat-foot frame of the first 2 s, so the legs measure
+//    1-3 cm short (the right leg of subject 16 reaches 0.955 of its 0.978 m
+//    even in the walk 16_47), and near full extension the knee moves several
+//    times the leg-length error; the expected-flexion IK
+//    (TwoBoneChain::lengthSigma) halves that but does not remove it. The
+//    shoulder joint centres, which no marker sees, keep the CMU mean body
+//    shape's subject-to-subject scatter (upper arm origins 2-5 cm median).
+//  - skeleton p95 13_18 (6.2): the chest frame is CMU Spine, so CMU's own
+//    upper-thorax bend (Spine1) lands on the arms, and the guard swings the
+//    elbows off the carried swivel.
 //  - 140_03 lies on the floor for the whole clip, outside what a standing
 //    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
 //    (markers), 12 cm (skeleton); its stature comes from the trunk length.
@@ -89,9 +89,9 @@ struct Clip {
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;
 };
 const Clip kClips[] = {
-	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 6.5, 0, 0},
-	{"08_04", 0, 6.5, 0, 0},       {"132_17", 0, 0, 0, 0},        {"09_01", 0, 8.0, 0, 6.5},
-	{"16_36", 0, 8.0, 0, 0},       {"13_18", 0, 8.0, 0, 6.5},     {"140_03", 0, 14.5, 0, 12.5},
+	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 0, 0, 0},
+	{"08_04", 0, 0, 0, 0},         {"132_17", 0, 0, 0, 0},        {"09_01", 0, 7.5, 0, 0},
+	{"16_36", 0, 7.5, 0, 0},       {"13_18", 0, 8.0, 0, 6.5},     {"140_03", 0, 14.0, 0, 12.5},
 };
 
 void check(bool knownSkeleton)

@@ -19,6 +19,42 @@ using namespace doppel;
 using model::Quat;
 using model::Vec3;
 
+TEST(TwoBoneIk, LengthUncertaintyFlexesByTheExpectedFlexion)
+{
+	solve::TwoBoneChain exact{Vec3(0, -0.45, 0), Vec3(0, -0.45, 0), Vec3(0, 0, -1), 2.6};
+	solve::TwoBoneChain soft = exact;
+	soft.lengthSigma = 0.04;
+	const Vec3 root(0.1, 1.0, 0.0), pole(0, 0, 1);
+	double lastFlex = 10.0;
+	for (double d = 0.50; d <= 0.96; d += 0.01) {
+		const Vec3 target = root + Vec3(0.0, -d, 0.05 * d);
+		auto e = solve::solveTwoBone(exact, root, target, pole);
+		auto s = solve::solveTwoBone(soft, root, target, pole);
+		// Never straighter than an uncertain chain allows, monotone in d.
+		EXPECT_LE(s.flex, lastFlex + 1e-12) << d;
+		lastFlex = s.flex;
+		// Bones keep their lengths and connect; the end stays on the line.
+		EXPECT_LT(glm::length(root + s.upper * soft.bone1 - s.middle), 1e-9);
+		EXPECT_LT(glm::length(s.middle + s.lower * soft.bone2 - s.end), 1e-9);
+		const Vec3 u = glm::normalize(target - root);
+		EXPECT_LT(glm::length(glm::cross(s.end - root, u)), 1e-9) << d;
+		if (d <= 0.70) { // well inside the reach: as exact IK
+			EXPECT_NEAR(s.flex, e.flex, 0.02) << d;
+		}
+	}
+	// At and beyond full reach exact IK is straight; the expected flexion of
+	// chains 4 % longer or shorter is not.
+	auto full = solve::solveTwoBone(soft, root, root + Vec3(0, -0.9, 0), pole);
+	EXPECT_GT(full.flex, 0.15);
+	EXPECT_EQ(solve::solveTwoBone(exact, root, root + Vec3(0, -0.9, 0), pole).flex, 0.0);
+	// sigma 0 is exact IK.
+	soft.lengthSigma = 0.0;
+	auto same = solve::solveTwoBone(soft, root, root + Vec3(0.1, -0.8, 0.1), pole);
+	auto ref = solve::solveTwoBone(exact, root, root + Vec3(0.1, -0.8, 0.1), pole);
+	EXPECT_EQ(same.flex, ref.flex);
+	EXPECT_LT(glm::length(same.end - ref.end), 1e-15);
+}
+
 TEST(TwoBoneIk, ReachesTargetsOnThePoleSide)
 {
 	solve::TwoBoneChain arm{Vec3(0.3, 0, 0), Vec3(0.25, 0, 0), Vec3(0, 0, 1), 2.6};
@@ -99,6 +135,9 @@ ScriptRun runScripted(fake::Script script, const fake::SynthOptions &so, double 
 	pm.skeleton = perf.skeleton();
 	pm.markerSet = ms;
 	pm.footFlatHeight = {-perf.skeleton().offset[model::kLToe].y, -perf.skeleton().offset[model::kLToe].y};
+	// The true skeleton and exact marker offsets: nothing about the limbs'
+	// reach is uncertain, so exact IK (a straight idle leg stays straight).
+	pm.legLengthSigma = pm.armLengthSigma = 0.0;
 	solve::PoseSolver solver(pm);
 	std::vector<solve::Origins> truth, solved;
 	ScriptRun run;

@@ -259,7 +259,14 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 			measureLeg();
 			if (legD.empty())
 				break;
-			leg = std::clamp(percentileOf(legD, options.percentile) * options.legBentCorrection, 0.6, 1.3);
+			leg = percentileOf(legD, options.percentile) * options.legBentCorrection;
+			// The flat-foot distance only errs short (a knee that stays
+			// bent: running, a boxing stance), so a measured stature puts a
+			// floor under it: the body shape's leg for that stature (CMU
+			// subjects' leg/stature scatter 1.7 %).
+			if (statureMeasured)
+				leg = std::max(leg, (body.thigh + body.shin) * pr.stature * pr.legScale);
+			leg = std::clamp(leg, 0.6, 1.3);
 			if (published) {
 				Vec3 hip = hipJointCentre(leg, pr.stature);
 				sk.offset[thigh] = side == 0 ? hip : Vec3(-hip.x, hip.y, hip.z);

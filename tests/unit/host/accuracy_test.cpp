@@ -69,15 +69,16 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 // hold for it; 0 = the bar holds. The looser bounds are the measured figures
 // + a small margin (rounded up to 0.5 cm after adding 0.2 cm), regression
 // guards for known gaps, not targets. Both medians hold on every clip.
-//  - markers p95, 09_01 (7.2), 16_36 (7.0), 13_18 (7.7): the knees (shin
-//    origins, p95 9-13 cm). Running and the boxing stance keep the knees
-//    bent at every flat-foot frame of the first 2 s, so the legs measure
-//    1-3 cm short (the right leg of subject 16 reaches 0.955 of its 0.978 m
-//    even in the walk 16_47), and near full extension the knee moves several
-//    times the leg-length error; the expected-flexion IK
-//    (TwoBoneChain::lengthSigma) halves that but does not remove it. The
-//    shoulder joint centres, which no marker sees, keep the CMU mean body
-//    shape's subject-to-subject scatter (upper arm origins 2-5 cm median).
+//  - markers p95, 09_01 (6.8), 13_18 (7.7): elbows and knees (forearm and
+//    shin origins, p95 8.5-15 cm). The run's arms and the guard never
+//    straighten in the first 2 s, so the arms take the body shape's length
+//    (subject 9's arms are 6 % longer than the CMU mean for his stature) or,
+//    boxing's left arm, a reach 18 % short; the boxing stance keeps the knees
+//    bent at every flat-foot frame, and near full extension a knee moves
+//    several times the leg-length error (the expected-flexion IK,
+//    TwoBoneChain::lengthSigma, halves that). The shoulder joint centres,
+//    which no marker sees, keep the CMU mean body shape's
+//    subject-to-subject scatter (upper arm origins 2-5 cm median).
 //  - skeleton p95 13_18 (6.2): the chest frame is CMU Spine, so CMU's own
 //    upper-thorax bend (Spine1) lands on the arms, and the guard swings the
 //    elbows off the carried swivel.
@@ -91,7 +92,7 @@ struct Clip {
 const Clip kClips[] = {
 	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 0, 0, 0},
 	{"08_04", 0, 0, 0, 0},         {"132_17", 0, 0, 0, 0},        {"09_01", 0, 7.5, 0, 0},
-	{"16_36", 0, 7.5, 0, 0},       {"13_18", 0, 8.0, 0, 6.5},     {"140_03", 0, 14.0, 0, 12.5},
+	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 6.5},     {"140_03", 0, 14.0, 0, 12.5},
 };
 
 void check(bool knownSkeleton)

@@ -297,8 +297,13 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 			Vec3 along = glm::normalize(sk.offset[hand]);
 			double beyond = std::max(0.0, glm::dot(set.markers[*handM].offsetInSegment, along));
 			double reach = percentileOf(armD, options.percentile) - beyond;
+			const double prior = arm;
 			if (reach >= options.straightArmReach * arm)
 				arm = reach;
+			// A reach still short of the prior may be a bent elbow (a
+			// boxing guard): it shortens the arm by at most the CMU
+			// subjects' arm/stature scatter (4.5 %).
+			arm = std::max(arm, options.shortestArmOfPrior * prior);
 		}
 		arm = std::clamp(arm, 0.35, 0.95);
 		const double sx = side == 0 ? 1.0 : -1.0;

@@ -24,7 +24,8 @@
 //    regression), so the two are iterated;
 //  - arm length (shoulder to wrist): the body shape's arm/stature ratio, or
 //    the longest shoulder-to-wrist distance seen when that shows a
-//    near-straight arm (straightArmReach).
+//    near-straight arm (straightArmReach), at most 4.5 % below the prior
+//    (shortestArmOfPrior).
 // Nothing is fitted to the motion clips the tests use: the CMU mean body
 // shape is averaged over other subjects (data/skeletons/cmu/README.md).
 // Marker offsets are taken from the marker set as given.
@@ -60,6 +61,10 @@ struct CalibrationOptions {
 	// within about 60 deg of straight (2 cos 30 deg = 1.73 for two equal
 	// bones of 1): the longest reach then measures the arm.
 	double straightArmReach = 0.87;
+	// The measured arm is never shorter than this times the prior: a reach
+	// short of the prior may only show a bent elbow (boxing's guard measured
+	// 18 % short); 1 - the CMU arm/stature scatter (4.5 %).
+	double shortestArmOfPrior = 0.955;
 };
 
 struct CalibrationReport {

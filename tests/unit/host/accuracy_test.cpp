@@ -69,11 +69,11 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 // hold for it; 0 = the bar holds. The looser bounds are the measured figures
 // + a small margin (rounded up to 0.5 cm after adding 0.2 cm), regression
 // guards for known gaps, not targets. Both medians hold on every clip.
-//  - markers p95, 09_01 (6.8), 13_18 (7.7): elbows and knees (forearm and
+//  - markers p95, 09_01 (6.8), 13_18 (7.6): elbows and knees (forearm and
 //    shin origins, p95 8.5-15 cm). The run's arms and the guard never
 //    straighten in the first 2 s, so the arms take the body shape's length
 //    (subject 9's arms are 6 % longer than the CMU mean for his stature) or,
-//    boxing's left arm, a reach 18 % short; the boxing stance keeps the knees
+//    boxing's left arm, a reach 18 % short (floored 4.5 % under the prior); the boxing stance keeps the knees
 //    bent at every flat-foot frame, and near full extension a knee moves
 //    several times the leg-length error (the expected-flexion IK,
 //    TwoBoneChain::lengthSigma, halves that). The shoulder joint centres,

@@ -73,12 +73,12 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //    shin origins, p95 8.5-15 cm). The run's arms and the guard never
 //    straighten in the first 2 s, so the arms take the body shape's length
 //    (subject 9's arms are 6 % longer than the CMU mean for his stature) or,
-//    boxing's left arm, a reach 18 % short (floored 4.5 % under the prior); the boxing stance keeps the knees
-//    bent at every flat-foot frame, and near full extension a knee moves
-//    several times the leg-length error (the expected-flexion IK,
-//    TwoBoneChain::lengthSigma, halves that). The shoulder joint centres,
-//    which no marker sees, keep the CMU mean body shape's
-//    subject-to-subject scatter (upper arm origins 2-5 cm median).
+//    boxing's left arm, a reach 18 % short, floored 4.5 % under the prior;
+//    the boxing stance keeps the knees bent at every flat-foot frame, and
+//    near full extension a knee moves several times the leg-length error
+//    (the expected-flexion IK, TwoBoneChain::lengthSigma, halves that). The
+//    shoulder joint centres, which no marker sees, keep the CMU mean body
+//    shape's subject-to-subject scatter (upper arm origins 2-5 cm median).
 //  - skeleton p95 13_18 (6.2): the chest frame is CMU Spine, so CMU's own
 //    upper-thorax bend (Spine1) lands on the arms, and the guard swings the
 //    elbows off the carried swivel.

@@ -48,16 +48,18 @@ struct PerformerModel {
 	// 45 degrees forward the elbow points back and 8.5 degrees out (the
 	// relaxed arm of walking; the same rule then turns the elbow down and out
 	// for hands raised in front, a running arm or a guard). Knees: with the
-	// leg straight down the knee points forward and 5.7 degrees out.
+	// leg straight down the knee points straight ahead of the pelvis.
 	// Measured on the CMU clips with their own skeletons
 	// (host_accuracy_test): against a constant elbow direction (down, back,
 	// out) the carried elbow lowered the p95 on all nine clips (e.g. 12.3
-	// instead of 14.6 cm on 140_03, 6.2 instead of 6.35 on 09_01); the carried
-	// knee changes the gait clips by under 0.2 cm either way.
+	// instead of 14.6 cm on 140_03, 6.2 instead of 6.35 on 09_01). The CMU
+	// knees point 6-9 degrees further in than the 5.7 degrees out assumed
+	// before; straight ahead lowered the p95 on seven clips (boxing 6.2 ->
+	// 5.2 cm) and raised it on the run (+0.1) and on the floor (140_03, +0.9).
 	std::array<Swivel, 2> elbow{Swivel{Vec3(0.0, -M_SQRT1_2, M_SQRT1_2), Vec3(0.15, 0.0, -1.0)},
 				    Swivel{Vec3(0.0, -M_SQRT1_2, M_SQRT1_2), Vec3(-0.15, 0.0, -1.0)}};
-	std::array<Swivel, 2> knee{Swivel{Vec3(0.0, -1.0, 0.0), Vec3(0.1, 0.0, 1.0)},
-				   Swivel{Vec3(0.0, -1.0, 0.0), Vec3(-0.1, 0.0, 1.0)}};
+	std::array<Swivel, 2> knee{Swivel{Vec3(0.0, -1.0, 0.0), Vec3(0.0, 0.0, 1.0)},
+				   Swivel{Vec3(0.0, -1.0, 0.0), Vec3(0.0, 0.0, 1.0)}};
 	// Relative uncertainty of each limb's reach (TwoBoneChain::lengthSigma):
 	// the leg measured to about +-3 cm of 1 m plus the ankle estimated 1-3 cm
 	// off behind the foot marker; the arm from a prior with 4.5 %

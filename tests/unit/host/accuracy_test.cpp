@@ -69,7 +69,7 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 // hold for it; 0 = the bar holds. The looser bounds are the measured figures
 // + a small margin (rounded up to 0.5 cm after adding 0.2 cm), regression
 // guards for known gaps, not targets. Both medians hold on every clip.
-//  - markers p95, 09_01 (6.8), 13_18 (7.6): elbows and knees (forearm and
+//  - markers p95, 09_01 (7.0), 13_18 (7.4): elbows and knees (forearm and
 //    shin origins, p95 8.5-15 cm). The run's arms and the guard never
 //    straighten in the first 2 s, so the arms take the body shape's length
 //    (subject 9's arms are 6 % longer than the CMU mean for his stature) or,
@@ -79,12 +79,10 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //    (the expected-flexion IK, TwoBoneChain::lengthSigma, halves that). The
 //    shoulder joint centres, which no marker sees, keep the CMU mean body
 //    shape's subject-to-subject scatter (upper arm origins 2-5 cm median).
-//  - skeleton p95 13_18 (6.2): the chest frame is CMU Spine, so CMU's own
-//    upper-thorax bend (Spine1) lands on the arms, and the guard swings the
-//    elbows off the carried swivel.
 //  - 140_03 lies on the floor for the whole clip, outside what a standing
-//    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
-//    (markers), 12 cm (skeleton); its stature comes from the trunk length.
+//    booth solver assumes (level feet, knees forward of the hips): p95 15 cm
+//    (markers), 13 cm (skeleton); its stature comes from the trunk length.
+//    Its markers-only median (2.98 cm) is the one closest to the bar.
 struct Clip {
 	const char *name;
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;
@@ -92,7 +90,7 @@ struct Clip {
 const Clip kClips[] = {
 	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 0, 0, 0},
 	{"08_04", 0, 0, 0, 0},         {"132_17", 0, 0, 0, 0},        {"09_01", 0, 7.5, 0, 0},
-	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 6.5},     {"140_03", 0, 14.0, 0, 12.5},
+	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 0},       {"140_03", 0, 16.0, 0, 13.5},
 };
 
 void check(bool knownSkeleton)

@@ -261,10 +261,10 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 				break;
 			leg = percentileOf(legD, options.percentile) * options.legBentCorrection;
 			// The flat-foot distance only errs short (a knee that stays
-			// bent: running, a boxing stance), so a measured stature puts a
-			// floor under it: the body shape's leg for that stature (CMU
-			// subjects' leg/stature scatter 1.7 %).
-			if (statureMeasured)
+			// bent: running, a boxing stance, lying curled up), so a
+			// measured stature puts a floor under it: the body shape's leg
+			// for that stature (CMU subjects' leg/stature scatter 1.7 %).
+			if (statureMeasured || statureFromTrunk)
 				leg = std::max(leg, (body.thigh + body.shin) * pr.stature * pr.legScale);
 			leg = std::clamp(leg, 0.6, 1.3);
 			if (published) {

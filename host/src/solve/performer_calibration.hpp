@@ -18,8 +18,9 @@
 //  - leg length (hip to ankle): the longest hip-to-ankle distance seen while
 //    the foot is flat on the floor (legs are near straight then in standing
 //    and walking), plus legBentCorrection, but never shorter than the body
-//    shape's leg for a measured stature (a knee that stays bent, running or
-//    in a boxing stance, only makes the distance short); with the published body shape the
+//    shape's leg for a stature measured upright or from the trunk (a knee
+//    that stays bent, running, in a boxing stance or lying curled up, only
+//    makes the distance short); with the published body shape the
 //    hip joint centre follows from the leg length (Hara et al. 2016
 //    regression), so the two are iterated;
 //  - arm length (shoulder to wrist): the body shape's arm/stature ratio, or

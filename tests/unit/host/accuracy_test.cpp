@@ -80,9 +80,9 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //    shoulder joint centres, which no marker sees, keep the CMU mean body
 //    shape's subject-to-subject scatter (upper arm origins 2-5 cm median).
 //  - 140_03 lies on the floor for the whole clip, outside what a standing
-//    booth solver assumes (level feet, knees forward of the hips): p95 15 cm
+//    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
 //    (markers), 13 cm (skeleton); its stature comes from the trunk length.
-//    Its markers-only median (2.98 cm) is the one closest to the bar.
+//    Its markers-only median (2.79 cm) is the one closest to the bar.
 struct Clip {
 	const char *name;
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;
@@ -90,7 +90,7 @@ struct Clip {
 const Clip kClips[] = {
 	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 0, 0, 0},
 	{"08_04", 0, 0, 0, 0},         {"132_17", 0, 0, 0, 0},        {"09_01", 0, 7.5, 0, 0},
-	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 0},       {"140_03", 0, 16.0, 0, 13.5},
+	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 0},       {"140_03", 0, 14.0, 0, 13.5},
 };
 
 void check(bool knownSkeleton)

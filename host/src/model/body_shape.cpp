@@ -13,6 +13,30 @@ namespace {
 
 Vec3 mirrorX(const Vec3 &v) { return Vec3(-v.x, v.y, v.z); }
 
+// Calls f(a.field, b.field) for every field of two shapes (Vec3 or double).
+template <class A, class B, class F>
+void forEachFieldPair(A &a, B &b, F &&f)
+{
+	f(a.chest, b.chest);
+	f(a.neck, b.neck);
+	f(a.shoulder, b.shoulder);
+	f(a.hip, b.hip);
+	f(a.upperArm, b.upperArm);
+	f(a.forearm, b.forearm);
+	f(a.hand, b.hand);
+	f(a.thigh, b.thigh);
+	f(a.shin, b.shin);
+	f(a.toe, b.toe);
+	f(a.toeTip, b.toeTip);
+	f(a.headTip, b.headTip);
+	f(a.neckAboveAnkle, b.neckAboveAnkle);
+}
+
+void scaleShape(BodyShape &s, double k)
+{
+	forEachFieldPair(s, s, [k](auto &x, auto &) { x *= k; });
+}
+
 // Standing height of the vertex above the toe joints with the legs straight
 // down (the neutral pose), per the shape's own unit.
 double vertexAboveToes(const BodyShape &s)
@@ -81,19 +105,7 @@ BodyShape bodyShapeOf(const Skeleton &k, double *stature)
 	if (!(h > 0.1) || !std::isfinite(h))
 		throw std::invalid_argument("body shape: skeleton has no height (vertex above toes " +
 					    std::to_string(vertexAboveToes(s)) + " m)");
-	const double inv = 1.0 / h;
-	s.chest *= inv;
-	s.neck *= inv;
-	s.shoulder *= inv;
-	s.hip *= inv;
-	s.upperArm *= inv;
-	s.forearm *= inv;
-	s.hand *= inv;
-	s.thigh *= inv;
-	s.shin *= inv;
-	s.toe *= inv;
-	s.toeTip *= inv;
-	s.headTip *= inv;
+	scaleShape(s, 1.0 / h);
 	s.neckAboveAnkle = s.chest.y + s.neck.y - s.hip.y + s.thigh + s.shin;
 	if (stature)
 		*stature = h;
@@ -105,35 +117,9 @@ BodyShape meanBodyShape(const std::vector<BodyShape> &shapes)
 	BodyShape m;
 	if (shapes.empty())
 		return m;
-	for (const BodyShape &s : shapes) {
-		m.chest += s.chest;
-		m.neck += s.neck;
-		m.shoulder += s.shoulder;
-		m.hip += s.hip;
-		m.upperArm += s.upperArm;
-		m.forearm += s.forearm;
-		m.hand += s.hand;
-		m.thigh += s.thigh;
-		m.shin += s.shin;
-		m.toe += s.toe;
-		m.toeTip += s.toeTip;
-		m.headTip += s.headTip;
-		m.neckAboveAnkle += s.neckAboveAnkle;
-	}
-	const double inv = 1.0 / static_cast<double>(shapes.size());
-	m.chest *= inv;
-	m.neck *= inv;
-	m.shoulder *= inv;
-	m.hip *= inv;
-	m.upperArm *= inv;
-	m.forearm *= inv;
-	m.hand *= inv;
-	m.thigh *= inv;
-	m.shin *= inv;
-	m.toe *= inv;
-	m.toeTip *= inv;
-	m.headTip *= inv;
-	m.neckAboveAnkle *= inv;
+	for (const BodyShape &s : shapes)
+		forEachFieldPair(m, s, [](auto &sum, const auto &x) { sum += x; });
+	scaleShape(m, 1.0 / static_cast<double>(shapes.size()));
 	return m;
 }
 

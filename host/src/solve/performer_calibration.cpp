@@ -302,7 +302,13 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 				arm = reach;
 			// A reach still short of the prior may be a bent elbow (a
 			// boxing guard): it shortens the arm by at most the CMU
-			// subjects' arm/stature scatter (4.5 %).
+			// subjects' arm/stature scatter (4.5 %). So a reach of 0.87-0.955
+			// of the prior gives 0.955 of it while a shorter one keeps the
+			// prior: two regimes, not one curve (a reach under 0.87 says the
+			// elbow was bent, nothing about the arm). Measured against the
+			// single curve max(reach, 0.955 prior) on the CMU clips: that
+			// shortened the runners' never-straight arms (09_01 p95 6.96 ->
+			// 7.68 cm).
 			arm = std::max(arm, options.shortestArmOfPrior * prior);
 		}
 		arm = std::clamp(arm, 0.35, 0.95);

@@ -30,8 +30,13 @@ namespace doppel::solve {
 // onto it. So a knee that points forward while the leg hangs points up when
 // the thigh is raised in front, as a knee does, where a constant direction
 // would put it on the wrong side (or leave it undefined) once the leg points
-// along it. The carried pole is undefined only for a limb pointing exactly
-// opposite restDirection.
+// along it. The carried pole is undefined for a limb pointing exactly
+// opposite restDirection and turns fast near it: up to 1 / cos(theta / 2)
+// times as fast as the limb at theta from restDirection (any continuous
+// choice of a perpendicular direction must fail somewhere on the sphere: the
+// hairy-ball theorem). So restDirection is chosen with its opposite where
+// limbs rarely point: up and back 45 degrees for the elbows (a hand reaching
+// behind the head), straight up in the pelvis frame for the knees.
 struct Swivel {
 	Vec3 restDirection{0.0, -1.0, 0.0};
 	Vec3 restPole{0.0, 0.0, 1.0};
@@ -45,7 +50,7 @@ struct PerformerModel {
 	model::Skeleton skeleton;
 	MarkerSet markerSet; // marker offsets used by the solver
 	// Swivels, index 0 = left, 1 = right. Elbows: with the arm hanging
-	// 45 degrees forward the elbow points back and 8.5 degrees out (the
+	// 45 degrees forward the elbow points back, down and 12 degrees out (the
 	// relaxed arm of walking; the same rule then turns the elbow down and out
 	// for hands raised in front, a running arm or a guard). Knees: with the
 	// leg straight down the knee points straight ahead of the pelvis.

@@ -57,13 +57,13 @@ TwoBoneResult solveTwoBone(const TwoBoneChain &c, const Vec3 &root, const Vec3 &
 	double minDist = std::sqrt(std::max(0.0, l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(c.maxFlex)));
 	double maxDist = l1 + l2;
 	double dd = std::clamp(dist, std::max(minDist, 1e-6), maxDist);
+	r.reached = std::abs(dd - dist) < 1e-9; // the target is within reach
 	if (c.lengthSigma > 0.0 && l1 > 1e-9 && l2 > 1e-9) {
 		// The reach of the expected flexion (see TwoBoneChain::lengthSigma).
 		const double flex = std::min(expectedFlex(l1, l2, dist, c.lengthSigma), c.maxFlex);
 		dd = std::clamp(std::sqrt(std::max(0.0, l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(flex))),
 				std::max(minDist, 1e-6), maxDist);
 	}
-	r.reached = std::abs(dd - dist) < 1e-9;
 	// Swivel plane: v is the unit direction from the root-target line
 	// towards the middle joint.
 	Vec3 v = pole - glm::dot(pole, u) * u;

@@ -35,7 +35,8 @@ struct TwoBoneResult {
 	double flex;     // middle-joint flexion, radians, in [0, maxFlex]
 	Vec3 middle;     // world position of the middle joint
 	Vec3 end;        // reached end position (== target when reachable)
-	bool reached;    // false when the target was out of reach and clamped
+	bool reached;    // false when the target was out of reach and clamped (with
+	                 // lengthSigma the end may be off a target within reach)
 };
 
 // Place segment 1 at root (world) so that the end of the chain lands on

@@ -19,6 +19,49 @@ using namespace doppel;
 using model::Quat;
 using model::Vec3;
 
+TEST(Swivel, PoleIsCarriedByTheLimbsDirection)
+{
+	const solve::PerformerModel pm;
+	const solve::Swivel &knee = pm.knee[0];
+	auto near = [](const Vec3 &a, const Vec3 &b) { return glm::length(a - b) < 1e-9; };
+	// Leg hanging: knee forward; thigh raised in front: knee up; leg out to
+	// the side (abduction about the forward axis): still forward.
+	EXPECT_TRUE(near(glm::normalize(solve::swivelPole(knee, Vec3(0, -1, 0))), Vec3(0, 0, 1)));
+	EXPECT_TRUE(near(glm::normalize(solve::swivelPole(knee, Vec3(0, 0, 2))), Vec3(0, 1, 0)));
+	EXPECT_TRUE(near(glm::normalize(solve::swivelPole(knee, Vec3(1, 0, 0))), Vec3(0, 0, 1)));
+	// No direction: the rest pole.
+	EXPECT_TRUE(near(glm::normalize(solve::swivelPole(knee, Vec3(0.0))), Vec3(0, 0, 1)));
+	// Elbow at its rest direction: the rest pole across it, back, down and
+	// out; mirror images left and right.
+	const Vec3 rest = pm.elbow[0].restDirection;
+	Vec3 l = glm::normalize(solve::swivelPole(pm.elbow[0], rest));
+	Vec3 r = glm::normalize(solve::swivelPole(pm.elbow[1], rest * Vec3(-1, 1, 1)));
+	EXPECT_NEAR(glm::dot(l, rest), 0.0, 1e-12);
+	EXPECT_LT(l.z, 0.0);
+	EXPECT_LT(l.y, 0.0);
+	EXPECT_GT(l.x, 0.0);
+	EXPECT_NEAR(std::atan2(l.x, std::hypot(l.y, l.z)), 0.21, 0.01); // 12 degrees out
+	EXPECT_TRUE(near(r, l * Vec3(-1, 1, 1)));
+	// Across the limb everywhere; continuous: within 120 degrees of the rest
+	// direction a 1 degree turn of the limb turns the pole by at most
+	// 1 / cos(120 / 2) = 2 degrees (1 / cos(theta / 2) at theta from the rest).
+	std::mt19937 rng(7);
+	std::normal_distribution<double> g;
+	for (int i = 0; i < 2000; ++i) {
+		Vec3 d = glm::normalize(Vec3(g(rng), g(rng), g(rng)));
+		Vec3 p = glm::normalize(solve::swivelPole(knee, d));
+		if (glm::dot(d, -glm::normalize(knee.restDirection)) < 0.999) {
+			EXPECT_NEAR(glm::dot(p, d), 0.0, 1e-9);
+		}
+		if (glm::dot(d, glm::normalize(knee.restDirection)) < std::cos(2.0 * M_PI / 3.0))
+			continue;
+		Vec3 axis = glm::normalize(glm::cross(d, Vec3(g(rng), g(rng), g(rng))));
+		Vec3 d2 = glm::angleAxis(M_PI / 180.0, axis) * d;
+		Vec3 p2 = glm::normalize(solve::swivelPole(knee, d2));
+		EXPECT_LT(std::acos(std::clamp(glm::dot(p, p2), -1.0, 1.0)), 2.02 * M_PI / 180.0);
+	}
+}
+
 TEST(TwoBoneIk, LengthUncertaintyFlexesByTheExpectedFlexion)
 {
 	solve::TwoBoneChain exact{Vec3(0, -0.45, 0), Vec3(0, -0.45, 0), Vec3(0, 0, -1), 2.6};
@@ -38,6 +81,9 @@ TEST(TwoBoneIk, LengthUncertaintyFlexesByTheExpectedFlexion)
 		EXPECT_LT(glm::length(s.middle + s.lower * soft.bone2 - s.end), 1e-9);
 		const Vec3 u = glm::normalize(target - root);
 		EXPECT_LT(glm::length(glm::cross(s.end - root, u)), 1e-9) << d;
+		if (std::abs(d - 0.9) > 0.005) { // reachability, as exact IK
+			EXPECT_EQ(s.reached, d < 0.9) << d;
+		}
 		if (d <= 0.70) { // well inside the reach: as exact IK
 			EXPECT_NEAR(s.flex, e.flex, 0.02) << d;
 		}

@@ -66,17 +66,17 @@ struct Skeleton {
 	double mass = 70.0; // kg, whole body
 };
 
-// A generic adult of the given stature (metres; sane range 1.0 .. 2.3) built
-// from published anthropometric proportions only (model/anthropometry.hpp:
-// Winter 2009 fig. 4.1, de Leva 1996, Hara et al. 2016). Used as the prior for
-// performer calibration and by the scripted performers. Optional per-part
-// scales change the proportions.
 // Which body shape (model/body_shape.hpp) the proportions scale.
 enum class BodyModel {
 	CmuMean,   // mean of the CMU motion-capture subjects' skeletons (default)
 	Published, // published anthropometry (Winter, de Leva, Hara)
 };
 
+// A generic adult of the given stature (metres; sane range 1.0 .. 2.3): a
+// body shape (by default the CMU mean of model/body_shape.hpp, or the
+// published proportions of model/anthropometry.hpp) scaled to the stature.
+// Used as the prior for performer calibration and by the scripted
+// performers. Optional per-part scales change the proportions.
 struct Proportions {
 	double stature = 1.70;
 	double armScale = 1.0;   // upper arm, forearm, hand

@@ -55,20 +55,19 @@ struct Sample {
 // rather than the maximum so that a few noisy frames do not set it). A flat
 // foot's marker sits at the ankle joint's height in the marker set (offset
 // along the foot, none up), so the height measured is the neck above the
-// ankle: (kNeckHeightPerH - kAnkleHeightPerH) H. The floor's own height is
-// not needed.
+// ankle: the body shape's neckAboveAnkle (0.776 H for the CMU mean) times the
+// stature. The floor's own height is not needed.
 //
 // Why not the cap's height above the floor less the marker radius (7.5 mm,
 // booth13's 15 mm markers) and cap plus hair (~5 mm), as a cap on top of the
 // head would give: the marker set places the head cluster a fixed 0.20 m
-// above the head origin, while the prior puts the vertex 0.14 H above it (de
-// Leva's head + neck, 0.24 m at 1.70 m). On the synthetic performers the
-// cluster is then 1-6.5 cm below the vertex, more for taller performers, and
-// that reading would put 1.50 / 1.70 / 1.90 m performers about 4 / 5 / 7 %
-// short (arithmetic on the neutral pose: 0.836 H + 0.20 - 0.0125 m).
-// Measured from the head origin, the reading rests on the same nominal
-// cluster offset the solver places the head with. On a real booth the two
-// agree only if the nominal offset fits the player's head.
+// above the head origin, while the body shape puts the vertex 0.19 H above it
+// (CMU mean; 0.14 H in the published proportions). The cluster then sits a
+// stature-dependent distance below the vertex, which would bias that reading
+// by several per cent across 1.50-1.90 m. Measured from the head origin, the
+// reading rests on the same nominal cluster offset the solver places the
+// head with. On a real booth the two agree only if the nominal offset fits
+// the player's head.
 double statureFromHead(const std::vector<Sample> &samples, const MarkerSet &set, int headCl,
 		       const BodyShape &body)
 {
@@ -162,11 +161,13 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 	spine /= static_cast<double>(samples.size());
 
 	// Stature from the standing height of the head origin (see
-	// statureFromHead); the prior's when the window never shows the
-	// performer upright. (The pelvis-to-chest distance is no measure of it:
-	// where the chest origin sits on the thorax differs between skeletons,
-	// e.g. CMU Spine is ~0.14 m above Hips where the published proportions
-	// put the xiphoid ~0.27 m above the pelvis origin.)
+	// statureFromHead). When the window never shows the performer upright,
+	// from the trunk's length against the body shape's: a poorer measure
+	// (trunk/stature scatter 6.5 % across the CMU subjects against 1.7 % for
+	// the legs) and one that, like the head-height reading, holds only if the
+	// marker set's cluster offsets place the pelvis, chest and head origins
+	// where the body shape has them (CMU Spine sits about 0.08 H above Hips,
+	// the published xiphoid about 0.21 H above the pelvis origin).
 	const bool published = options.prior.body == BodyModel::Published;
 	const BodyShape body = published ? publishedBodyShape() : cmuMeanBodyShape();
 	double stature = headCl ? statureFromHead(samples, set, *headCl, body) : 0.0;
@@ -264,6 +265,9 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 			// bent: running, a boxing stance, lying curled up), so a
 			// measured stature puts a floor under it: the body shape's leg
 			// for that stature (CMU subjects' leg/stature scatter 1.7 %).
+			// A performer with legs shorter than that calibrates long by the
+			// difference (a scripted performer with legScale 0.93 by about
+			// 1.5 %), which the expected-flexion IK's 4 % absorbs.
 			if (statureMeasured || statureFromTrunk)
 				leg = std::max(leg, (body.thigh + body.shin) * pr.stature * pr.legScale);
 			leg = std::clamp(leg, 0.6, 1.3);

@@ -8,6 +8,7 @@
 
 #include "io/body_shapes.hpp"
 #include "io/input_error.hpp"
+#include "model/anthropometry.hpp"
 #include "model/body_shape.hpp"
 #include "model/human_model.hpp"
 
@@ -106,4 +107,30 @@ TEST(BodyShape, BadFolderIsAClearError)
 	} catch (const io::InputError &e) {
 		EXPECT_NE(std::string(e.what()).find("no .bvh files"), std::string::npos);
 	}
+}
+
+TEST(BodyShape, PublishedBodyKeepsThePublishedProportions)
+{
+	model::Proportions p;
+	p.body = model::BodyModel::Published;
+	const double h = 1.70;
+	p.stature = h;
+	const model::Skeleton sk = model::makeSkeleton(p);
+	EXPECT_NEAR(glm::length(sk.offset[model::kLForearm]), model::kUpperArmPerH * h, 1e-9);
+	EXPECT_NEAR(glm::length(sk.offset[model::kLHand]), model::kForearmPerH * h, 1e-9);
+	EXPECT_NEAR(glm::length(sk.offset[model::kLShin]), model::kThighPerH * h, 1e-9);
+	EXPECT_NEAR(glm::length(sk.offset[model::kLFoot]), model::kShankPerH * h, 1e-9);
+	// Shoulder joints kShoulderWidthPerH apart, hips where Hara puts them.
+	const Vec3 ls = sk.offset[model::kChest] + sk.offset[model::kLClavicle] + sk.offset[model::kLUpperArm];
+	const Vec3 rs = sk.offset[model::kChest] + sk.offset[model::kRClavicle] + sk.offset[model::kRUpperArm];
+	EXPECT_NEAR(glm::length(ls - rs), model::kShoulderWidthPerH * h, 1e-9);
+	const Vec3 hip = model::anthropometry(h).hip;
+	EXPECT_LT(glm::length(sk.offset[model::kLThigh] - hip), 1e-9);
+	// And it differs from the CMU mean where the conventions differ: the
+	// shoulders by several centimetres.
+	model::Proportions cmu;
+	cmu.stature = h;
+	const model::Skeleton c = model::makeSkeleton(cmu);
+	const Vec3 cs = c.offset[model::kChest] + c.offset[model::kLClavicle] + c.offset[model::kLUpperArm];
+	EXPECT_GT(glm::length(cs - ls), 0.03);
 }

@@ -25,7 +25,7 @@ check_error() { # legend, expected exit code, text the one-line error must conta
 	fi
 }
 
-for t in doppel-fake doppel-solve doppel-eval; do
+for t in doppel-fake doppel-solve doppel-eval doppel-body-shape; do
 	check "$t --help" sh -c "'$bin/$t' --help | grep -q usage"
 done
 
@@ -38,6 +38,15 @@ check_error "malformed JSONL" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-solv
 printf '{"format":"doppel-markerset","version":1,"name":"x","clusters":[],"markers":[{"label":"a","wire_id":300}]}\n' >"$tmp/ms.json"
 check_error "malformed marker set" 1 "markers\[0\].wire_id: value 300 out of range" "$bin/doppel-solve" --markerset "$tmp/ms.json" --in tests/fixtures/host/bad_markers.jsonl
 check_error "bad listen address" 1 "--listen" "$bin/doppel-solve" --listen nowhere
+# doppel-body-shape regenerates the shipped CMU mean body shape exactly.
+check "body shape --inc" "$bin/doppel-body-shape" --inc "$tmp/shape.inc"
+tail -n +2 host/src/model/cmu_mean_body_shape.inc >"$tmp/shipped.inc"
+check "body shape matches the shipped one" sh -c "tail -n +2 '$tmp/shape.inc' | cmp - '$tmp/shipped.inc'"
+mkdir "$tmp/noskel"
+check_error "body shape, empty folder" 1 "no .bvh files" "$bin/doppel-body-shape" --dir "$tmp/noskel"
+check_error "body shape, unwritable --inc" 1 "cannot write" "$bin/doppel-body-shape" --inc "$tmp/none/x.inc"
+printf 'HIERARCHY\nROOT Hips\n{\n' >"$tmp/noskel/bad.bvh"
+check_error "body shape, malformed skeleton" 1 "bad.bvh" "$bin/doppel-body-shape" --dir "$tmp/noskel"
 
 # Scripted performers run and solve.
 for p in idle sway punches walk turn squat step; do

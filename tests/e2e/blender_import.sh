@@ -2,7 +2,7 @@
 # The exported avatar motion opens in Blender: a CMU clip goes through
 # doppel-fake and doppel-solve --bvh-out, Blender's own BVH importer loads the
 # result (headless), and every sampled bone head must land within 1 mm of the
-# segment origin doppel-solve wrote. Skips (77) when Blender is not installed
+# segment origin doppel-solve wrote, every bone within 1 mrad of its rotation. Skips (77) when Blender is not installed
 # (scripts/deps.txt installs it).
 # usage: blender_import.sh BIN_DIR   (run from the repository root)
 set -eu

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "solve/pose_solver.hpp"
 #include "solve/two_bone_ik.hpp"
@@ -12,7 +13,7 @@ using namespace model;
 
 namespace {
 
-const char *const kNames[] = {"idle", "sway", "punches", "walk", "turn", "squat", "step"};
+const char *const kNames[] = {"idle", "sway", "punches", "walk", "turn", "squat", "step", "arms"};
 
 double bump(double phase) // 0..1 smooth pulse over one cycle, peak at 0.5
 {
@@ -24,7 +25,7 @@ double bump(double phase) // 0..1 smooth pulse over one cycle, peak at 0.5
 
 std::optional<Script> scriptFromName(const std::string &name)
 {
-	for (int i = 0; i < 7; ++i)
+	for (int i = 0; i < static_cast<int>(std::size(kNames)); ++i)
 		if (name == kNames[i])
 			return static_cast<Script>(i);
 	return std::nullopt;
@@ -94,6 +95,22 @@ Posture ScriptedPerformer::posture(double t) const
 			hand[s] = Vec3(s == 0 ? -0.05 : 0.05, -0.05, armLength_ * 0.9 * d + 0.04);
 		break;
 	}
+	case Script::kArmCircles:
+		// Straight-arm circles (99.8 % of the reach) around the horizontal
+		// sideways direction, one every 1.25 s, growing and shrinking between
+		// 20 and 65 degrees out from it every 1.6 s: the straight-arm range of
+		// motion the calibration fits the shoulder joint centres to. Circles
+		// of one size would not do (a sphere through a circle is not unique),
+		// nor small ones (a sphere fit to a cap of half-angle a amplifies
+		// noise along its axis by about 1 / (1 - cos a)).
+		for (int s = 0; s < 2; ++s) {
+			double sign = s == 0 ? 1.0 : -1.0;
+			double a = tau * t / 1.25;
+			double cone = 0.35 + 0.79 * (0.5 + 0.5 * std::sin(tau * t / 1.6));
+			Vec3 u(sign * std::cos(cone), std::sin(cone) * std::sin(a), std::sin(cone) * std::cos(a));
+			hand[s] = glm::normalize(u) * (armLength_ * 0.998);
+		}
+		break;
 	case Script::kStep: {
 		double speed = 0.3;
 		double ang = speed * t / options_.areaRadius;

@@ -1,6 +1,7 @@
 // fake/scripted_performer.hpp - built-in performers for host-only runs:
 // idle, sway, punches, walk (in place, at a cadence), turn (in place),
-// squat, step (walking around the capture area). Each is a function of time
+// squat, step (walking around the capture area), arms (straight-arm circles
+// out to the sides: the optional calibration move). Each is a function of time
 // that gives a posture of a body with settable height and proportions. Hand
 // and foot paths are scripted in space and turned into joint rotations by
 // the same two-bone IK the solver uses, so limbs always keep their lengths.
@@ -14,7 +15,7 @@
 
 namespace doppel::fake {
 
-enum class Script { kIdle, kSway, kPunches, kWalk, kTurn, kSquat, kStep };
+enum class Script { kIdle, kSway, kPunches, kWalk, kTurn, kSquat, kStep, kArmCircles };
 
 // "idle", "sway", ... ; nullopt for an unknown name.
 std::optional<Script> scriptFromName(const std::string &name);

@@ -7,6 +7,7 @@
 
 #include "model/anthropometry.hpp"
 #include "model/body_shape.hpp"
+#include "solve/shoulder_fit.hpp"
 
 namespace doppel::solve {
 
@@ -126,6 +127,13 @@ std::string CalibrationReport::summary() const
 	   << (statureMeasured ? "measured" : statureFromTrunk ? "from the trunk, never upright" : "prior, never upright") << ", scale " << scale << "), legs "
 	   << legLength[0] << "/" << legLength[1] << " m, arms " << armLength[0] << "/"
 	   << armLength[1] << " m";
+	if (shoulderFitted[0] || shoulderFitted[1]) {
+		ss << ", shoulders fitted to straight-arm motion:";
+		for (int s = 0; s < 2; ++s)
+			ss << (s ? " right " : " left ")
+			   << (shoulderFitted[s] ? std::to_string(static_cast<int>(std::lround(shoulderFitRms[s] * 1000.0))) + " mm rms"
+						 : std::string("no"));
+	}
 	return ss.str();
 }
 
@@ -240,15 +248,23 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 				}
 			}
 		};
+		std::vector<Vec3> handsInChest;
 		for (const Sample &s : samples) {
 			if (handM) {
 				if (const ObservedMarker *om = findMarker(*s.frame, *handM)) {
-					Vec3 shoulder = s.chest.position +
-							s.chest.rotation * (sk.offset[clav] + sk.offset[upper]);
-					armD.push_back(glm::length(om->position - shoulder));
+					handsInChest.push_back(glm::conjugate(s.chest.rotation) *
+							       (om->position - s.chest.position));
+					armD.push_back(glm::length(handsInChest.back() -
+								   (sk.offset[clav] + sk.offset[upper])));
 				}
 			}
 		}
+		// A straight-arm range of motion (arm circles) locates the shoulder
+		// joint centre and measures the arm: the hand marker then stays on a
+		// sphere around the shoulder (shoulder_fit.hpp).
+		std::optional<SphereFit> shoulderFit;
+		if (handM && options.fitShoulders)
+			shoulderFit = fitShoulderCentre(handsInChest, sk.offset[clav] + sk.offset[upper]);
 		// Legs: measured directly (the spine says little about leg length).
 		// The hip joint centre the distance is measured from depends on the
 		// leg length [Ha], so measure, place the hip, and measure again.
@@ -295,7 +311,19 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 		// bend the elbow where there is no bend).
 		const double armPerH = options.armPerH > 0.0 ? options.armPerH : body.upperArm + body.forearm;
 		double arm = armPerH * pr.stature * pr.armScale;
-		if (!armD.empty()) {
+		if (shoulderFit) {
+			// The marker of a straight arm with a straight wrist sits
+			// |offset| from the wrist: along the arm by `along`, across it by
+			// `across`, so the sphere's radius is hypot(arm + along, across).
+			Vec3 dir = glm::normalize(sk.offset[hand]);
+			const Vec3 off = set.markers[*handM].offsetInSegment;
+			const double along = glm::dot(off, dir);
+			const double across = glm::length(off - along * dir);
+			sk.offset[upper] = shoulderFit->centre - sk.offset[clav];
+			arm = std::sqrt(std::max(0.0, shoulderFit->radius * shoulderFit->radius - across * across)) - along;
+			rep.shoulderFitted[side] = true;
+			rep.shoulderFitRms[side] = shoulderFit->rms;
+		} else if (!armD.empty()) {
 			// A straight arm puts the marker beyond the wrist by the part of
 			// its offset that lies along the hand.
 			Vec3 along = glm::normalize(sk.offset[hand]);

@@ -23,7 +23,12 @@
 //    makes the distance short); with the published body shape the
 //    hip joint centre follows from the leg length (Hara et al. 2016
 //    regression), so the two are iterated;
-//  - arm length (shoulder to wrist): the body shape's arm/stature ratio, or
+//  - shoulder joint centres and arm lengths, when the window shows a
+//    straight-arm range of motion (arm circles out to the sides, about
+//    30 degrees around the horizontal; doppel-fake --performer arms): a
+//    sphere fit to the straight-arm hand positions in the chest frame
+//    (solve/shoulder_fit.hpp). A walking swing (one arc) does not qualify;
+//  - otherwise arm length (shoulder to wrist): the body shape's arm/stature ratio, or
 //    the longest shoulder-to-wrist distance seen when that shows a
 //    near-straight arm (straightArmReach), at most 4.5 % below the prior
 //    (shortestArmOfPrior).
@@ -66,6 +71,11 @@ struct CalibrationOptions {
 	// short of the prior may only show a bent elbow (boxing's guard measured
 	// 18 % short); 1 - the CMU arm/stature scatter (4.5 %).
 	double shortestArmOfPrior = 0.955;
+	// Fit the shoulder joint centres (and arm lengths) to straight-arm
+	// motion when the window shows it (shoulder_fit.hpp): arm circles out to
+	// the sides, the optional calibration move. Otherwise they come from the
+	// body shape.
+	bool fitShoulders = true;
 };
 
 struct CalibrationReport {
@@ -76,6 +86,8 @@ struct CalibrationReport {
 	bool statureFromTrunk = false;   // from the trunk's length, or the prior's
 	double legLength[2] = {0, 0};    // thigh + shin, metres
 	double armLength[2] = {0, 0};    // upper arm + forearm, metres
+	bool shoulderFitted[2] = {false, false}; // from straight-arm motion
+	double shoulderFitRms[2] = {0, 0};       // metres
 	std::string summary() const;     // one line
 };
 

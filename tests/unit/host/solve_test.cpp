@@ -13,6 +13,7 @@
 #include "solve/performer_calibration.hpp"
 #include "solve/pose_solver.hpp"
 #include "solve/rigid_fit.hpp"
+#include "solve/shoulder_fit.hpp"
 #include "solve/two_bone_ik.hpp"
 
 using namespace doppel;
@@ -335,6 +336,106 @@ TEST(PerformerCalibration, MeasuresStatureOfScriptedPerformers)
 			EXPECT_NEAR(rep.stature, c.stature, 0.02 * c.stature)
 				<< c.stature << " " << static_cast<int>(c.script) << " noisy " << noisy << " "
 				<< rep.summary();
+		}
+	}
+}
+
+TEST(ShoulderFit, SphereThroughACapOfPoints)
+{
+	std::mt19937 rng(3);
+	std::normal_distribution<double> g;
+	const Vec3 centre(0.18, 0.05, -0.02);
+	const double radius = 0.6;
+	std::vector<Vec3> cap, arc;
+	for (int i = 0; i < 300; ++i) {
+		// Directions about 35 degrees (RMS) around +X, 1 mm noise.
+		Vec3 d = glm::normalize(Vec3(1.0, 0.7 * g(rng), 0.7 * g(rng)));
+		cap.push_back(centre + radius * d + 0.001 * Vec3(g(rng), g(rng), g(rng)));
+		// One arc in the sagittal plane (a walking swing).
+		double a = -0.4 + 0.8 * i / 299.0;
+		arc.push_back(centre + radius * Vec3(0.05, -std::cos(a), std::sin(a)));
+	}
+	auto fit = solve::fitSphere(cap);
+	ASSERT_TRUE(fit.has_value());
+	EXPECT_LT(glm::length(fit->centre - centre), 0.003);
+	EXPECT_NEAR(fit->radius, radius, 0.003);
+	EXPECT_LT(fit->rms, 0.002);
+	// Too few, or all in one plane: no sphere.
+	EXPECT_FALSE(solve::fitSphere({cap[0], cap[1], cap[2]}).has_value());
+	std::vector<Vec3> flat;
+	for (int i = 0; i < 20; ++i)
+		flat.push_back(Vec3(std::cos(i * 0.3), std::sin(i * 0.3), 0.0));
+	auto flatFit = solve::fitSphere(flat);
+	EXPECT_TRUE(!flatFit || flatFit->rms < 1e-9); // a circle: centre along its axis is free
+	// The shoulder fit: the cap locates the centre from a prior 4 cm off;
+	// an arc does not qualify, nor a ring (circles of one size); bent-arm
+	// points well inside are dropped.
+	const Vec3 prior = centre + Vec3(0.02, -0.03, 0.02);
+	auto shoulder = solve::fitShoulderCentre(cap, prior);
+	ASSERT_TRUE(shoulder.has_value());
+	EXPECT_LT(glm::length(shoulder->centre - centre), 0.003);
+	EXPECT_FALSE(solve::fitShoulderCentre(arc, prior).has_value());
+	std::vector<Vec3> ring;
+	for (int i = 0; i < 300; ++i) {
+		const double a = 2.0 * M_PI * i / 300.0;
+		ring.push_back(centre + radius * Vec3(std::cos(0.9), std::sin(0.9) * std::sin(a), std::sin(0.9) * std::cos(a)) +
+			       0.001 * Vec3(g(rng), g(rng), g(rng)));
+	}
+	EXPECT_FALSE(solve::fitShoulderCentre(ring, prior).has_value());
+	std::vector<Vec3> withBent = cap;
+	for (int i = 0; i < 40; ++i)
+		withBent.push_back(centre + (radius - 0.02) * glm::normalize(Vec3(1.0, 0.3 * g(rng), 0.3 * g(rng))));
+	auto robust = solve::fitShoulderCentre(withBent, prior);
+	ASSERT_TRUE(robust.has_value());
+	EXPECT_LT(glm::length(robust->centre - centre), 0.003);
+}
+
+TEST(PerformerCalibration, ArmCirclesLocateTheShoulders)
+{
+	// A performer whose shoulders and arms are not the body shape's: wider,
+	// lower, longer arms. Without a straight-arm move the shoulders stay the
+	// prior's; arm circles put them within 1 cm and the arms within 1 cm.
+	solve::MarkerSet ms = io::loadMarkerSet("data/markersets/booth13.json");
+	fake::ScriptOptions opt;
+	opt.body.stature = 1.75;
+	opt.body.widthScale = 1.2;
+	opt.body.torsoScale = 0.9;
+	opt.body.armScale = 1.08;
+	// legend: script, with 2 mm noise and 5 % dropouts
+	const std::pair<fake::Script, bool> cases[] = {{fake::Script::kArmCircles, false},
+						       {fake::Script::kArmCircles, true},
+						       {fake::Script::kIdle, false},
+						       {fake::Script::kWalk, false}};
+	for (const auto &[script, noisy] : cases) {
+		fake::ScriptedPerformer perf(script, opt);
+		fake::SynthOptions so;
+		if (noisy) {
+			so.noiseMm = 2.0;
+			so.dropout = 0.05;
+			so.seed = 11;
+		}
+		fake::MarkerSynth synth(ms, so);
+		std::vector<solve::MarkerFrame> frames;
+		for (int i = 0; i < 250; ++i)
+			frames.push_back(synth.frame(model::forwardKinematics(perf.skeleton(), perf.posture(i * 0.01)), i, i * 0.01));
+		solve::CalibrationReport rep;
+		solve::PerformerModel pm = solve::calibratePerformer(frames, ms, {}, &rep);
+		const model::Skeleton &truth = perf.skeleton(), &cal = pm.skeleton;
+		for (int side = 0; side < 2; ++side) {
+			const int clav = model::kLClavicle + 4 * side, upper = clav + 1;
+			// Shoulder joint centres in the chest frame.
+			const Vec3 want = truth.offset[clav] + truth.offset[upper];
+			const Vec3 have = cal.offset[clav] + cal.offset[upper];
+			const double err = glm::length(have - want);
+			const double arm = glm::length(truth.offset[upper + 1]) + glm::length(truth.offset[upper + 2]);
+			if (script == fake::Script::kArmCircles) {
+				EXPECT_TRUE(rep.shoulderFitted[side]) << rep.summary();
+				EXPECT_LT(err, noisy ? 0.015 : 0.002) << side << " " << rep.summary();
+				EXPECT_NEAR(rep.armLength[side], arm, noisy ? 0.01 : 0.002) << side << " " << rep.summary();
+			} else {
+				EXPECT_FALSE(rep.shoulderFitted[side]) << rep.summary();
+				EXPECT_GT(err, 0.025) << side << " " << rep.summary();
+			}
 		}
 	}
 }

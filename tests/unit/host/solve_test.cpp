@@ -202,6 +202,26 @@ ScriptRun runScripted(fake::Script script, const fake::SynthOptions &so, double 
 	return run;
 }
 
+// Marker frames of a scripted performer at 100 fps, clean or with 2 mm
+// noise and 5 % dropouts.
+std::vector<solve::MarkerFrame> scriptedFrames(const fake::ScriptedPerformer &perf,
+						const solve::MarkerSet &ms, int count, bool noisy = false,
+						unsigned seed = 7)
+{
+	fake::SynthOptions so;
+	if (noisy) {
+		so.noiseMm = 2.0;
+		so.dropout = 0.05;
+		so.seed = seed;
+	}
+	fake::MarkerSynth synth(ms, so);
+	std::vector<solve::MarkerFrame> frames;
+	for (int i = 0; i < count; ++i)
+		frames.push_back(
+			synth.frame(model::forwardKinematics(perf.skeleton(), perf.posture(i * 0.01)), i, i * 0.01));
+	return frames;
+}
+
 } // namespace
 
 TEST(PoseSolver, ScriptedPerformersWithTrueSkeleton)
@@ -283,10 +303,7 @@ TEST(PerformerCalibration, MeasuresLegsAndArmsOfScriptedPerformers)
 		fake::ScriptOptions opt;
 		opt.body.stature = c.first;
 		fake::ScriptedPerformer perf(c.second, opt);
-		fake::MarkerSynth synth(ms, {});
-		std::vector<solve::MarkerFrame> frames;
-		for (int i = 0; i < 200; ++i)
-			frames.push_back(synth.frame(model::forwardKinematics(perf.skeleton(), perf.posture(i * 0.01)), i, i * 0.01));
+		std::vector<solve::MarkerFrame> frames = scriptedFrames(perf, ms, 200);
 		solve::CalibrationReport rep;
 		solve::PerformerModel pm = solve::calibratePerformer(frames, ms, {}, &rep);
 		double leg = glm::length(perf.skeleton().offset[model::kLShin]) +
@@ -316,17 +333,7 @@ TEST(PerformerCalibration, MeasuresStatureOfScriptedPerformers)
 		opt.body.stature = c.stature;
 		fake::ScriptedPerformer perf(c.script, opt);
 		for (int noisy = 0; noisy < 2; ++noisy) {
-			fake::SynthOptions so;
-			if (noisy) {
-				so.noiseMm = 2.0;
-				so.dropout = 0.05;
-				so.seed = 7;
-			}
-			fake::MarkerSynth synth(ms, so);
-			std::vector<solve::MarkerFrame> frames;
-			for (int i = 0; i < 200; ++i)
-				frames.push_back(synth.frame(
-					model::forwardKinematics(perf.skeleton(), perf.posture(i * 0.01)), i, i * 0.01));
+			std::vector<solve::MarkerFrame> frames = scriptedFrames(perf, ms, 200, noisy != 0);
 			solve::CalibrationReport rep;
 			solve::calibratePerformer(frames, ms, {}, &rep);
 			if (std::getenv("DOPPEL_CALIBRATION_PRINT"))
@@ -408,16 +415,7 @@ TEST(PerformerCalibration, ArmCirclesLocateTheShoulders)
 						       {fake::Script::kWalk, false}};
 	for (const auto &[script, noisy] : cases) {
 		fake::ScriptedPerformer perf(script, opt);
-		fake::SynthOptions so;
-		if (noisy) {
-			so.noiseMm = 2.0;
-			so.dropout = 0.05;
-			so.seed = 11;
-		}
-		fake::MarkerSynth synth(ms, so);
-		std::vector<solve::MarkerFrame> frames;
-		for (int i = 0; i < 250; ++i)
-			frames.push_back(synth.frame(model::forwardKinematics(perf.skeleton(), perf.posture(i * 0.01)), i, i * 0.01));
+		std::vector<solve::MarkerFrame> frames = scriptedFrames(perf, ms, 250, noisy, 11);
 		solve::CalibrationReport rep;
 		solve::PerformerModel pm = solve::calibratePerformer(frames, ms, {}, &rep);
 		const model::Skeleton &truth = perf.skeleton(), &cal = pm.skeleton;

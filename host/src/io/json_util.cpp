@@ -17,6 +17,11 @@ json parse(const std::string &text, const std::string &source)
 		return json::parse(text);
 	} catch (const json::parse_error &e) {
 		fail(source, "JSON", "syntax error at byte " + std::to_string(e.byte));
+	} catch (const json::out_of_range &) {
+		// A number the parser cannot hold, e.g. -0.01e351 (error 406).
+		fail(source, "JSON", "number out of range");
+	} catch (const json::exception &e) {
+		fail(source, "JSON", e.what());
 	}
 }
 

@@ -339,6 +339,9 @@ TEST(MarkerJsonl, Malformed)
 		std::initializer_list<const char *> needles;
 	} cases[] = {
 		{"not json", "{\"frame\":", {"f:9: JSON", "syntax error"}},
+		// Found by fuzz_marker_jsonl: nlohmann throws out_of_range, not
+		// parse_error, for a number it cannot hold.
+		{"number overflow", "{\"frame\":1,\"t\":-0.01e351,\"markers\":[]}", {"f:9: JSON", "number out of range"}},
 		{"array", "[1]", {"f:9: JSON", "object"}},
 		{"no frame", "{\"t\":0,\"markers\":[]}", {"f:9: frame", "missing"}},
 		{"float frame", "{\"frame\":1.5,\"t\":0,\"markers\":[]}", {"frame", "integer"}},

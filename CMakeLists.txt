@@ -28,6 +28,14 @@ if(DOPPEL_SANITIZE OR DOPPEL_FUZZ)
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(DOPPEL_FUZZ)
+  # Coverage instrumentation for everything, not only the fuzz targets'
+  # own files: without it libFuzzer is blind inside the parsers it drives
+  # (it saw 74 counters of fuzz_marker_jsonl's own file and none of the
+  # JSONL reader's).
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(Doppel)

@@ -108,5 +108,6 @@ function(doppel_add_fuzzer name)
     COMMAND ${name} -max_total_time=${DOPPEL_FUZZ_SECONDS} -timeout=10 -rss_limit_mb=2048
             -print_final_stats=1 -artifact_prefix=${work}/artifacts/
             ${work}/corpus ${A_CORPUS})
-  set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT 600)
+  math(EXPR timeout "${DOPPEL_FUZZ_SECONDS} + 120")
+  set_tests_properties(${name} PROPERTIES LABELS fuzz TIMEOUT ${timeout})
 endfunction()

@@ -11,8 +11,6 @@ namespace doppel::model {
 
 namespace {
 
-Vec3 mirrorX(const Vec3 &v) { return Vec3(-v.x, v.y, v.z); }
-
 // Calls f(a.field, b.field) for every field of two shapes (Vec3 or double).
 template <class A, class B, class F>
 void forEachFieldPair(A &a, B &b, F &&f)

@@ -87,7 +87,6 @@ Skeleton makeSkeleton(const Proportions &p)
 	Skeleton s;
 	s.mass = p.mass;
 	auto &o = s.offset;
-	auto mirror = [](const Vec3 &v) { return Vec3(-v.x, v.y, v.z); };
 	o[kAbdomen] = Vec3(0.0, 0.0, 0.0); // lumbar pivot at the pelvis origin
 	o[kChest] = b.chest * t;
 	o[kHead] = b.neck * t;
@@ -97,20 +96,20 @@ Skeleton makeSkeleton(const Proportions &p)
 	o[kRClavicle] = o[kHead];
 	const Vec3 shoulder(b.shoulder.x * w, b.shoulder.y * t, b.shoulder.z * h);
 	o[kLUpperArm] = shoulder;
-	o[kRUpperArm] = mirror(shoulder);
+	o[kRUpperArm] = mirrorX(shoulder);
 	o[kLForearm] = Vec3(b.upperArm * a, 0.0, 0.0);
 	o[kRForearm] = Vec3(-b.upperArm * a, 0.0, 0.0);
 	o[kLHand] = Vec3(b.forearm * a, 0.0, 0.0);
 	o[kRHand] = Vec3(-b.forearm * a, 0.0, 0.0);
 	const Vec3 hip(b.hip.x * w, b.hip.y * h, b.hip.z * h);
 	o[kLThigh] = hip;
-	o[kRThigh] = mirror(hip);
+	o[kRThigh] = mirrorX(hip);
 	o[kLShin] = Vec3(0.0, -b.thigh * l, 0.0);
 	o[kRShin] = Vec3(0.0, -b.thigh * l, 0.0);
 	o[kLFoot] = Vec3(0.0, -b.shin * l, 0.0);
 	o[kRFoot] = Vec3(0.0, -b.shin * l, 0.0);
 	o[kLToe] = b.toe * h;
-	o[kRToe] = mirror(b.toe * h);
+	o[kRToe] = mirrorX(b.toe * h);
 	// Tips: children's origins, or the ends of leaf segments.
 	for (int i = 1; i < kSegmentCount; ++i)
 		s.tip[kParents[i]] = o[i];

@@ -39,6 +39,9 @@ std::optional<int> segmentFromName(std::string_view name);
 int segmentParent(int segment);
 // Joint index that moves a segment relative to its parent (segment - 1).
 inline int jointOfSegment(int segment) { return segment - 1; }
+// The right side's counterpart of a left-side vector in the model frames
+// (+X is the performer's left), and back.
+inline Vec3 mirrorX(const Vec3 &v) { return Vec3(-v.x, v.y, v.z); }
 
 // Posture M = {p_root, q_root, q_0 .. q_18}. Velocities use the same type
 // (linear velocity of the root, angular velocities as rotation-vector rates).

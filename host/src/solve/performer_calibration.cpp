@@ -289,7 +289,7 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 			leg = std::clamp(leg, 0.6, 1.3);
 			if (published) {
 				Vec3 hip = hipJointCentre(leg, pr.stature);
-				sk.offset[thigh] = side == 0 ? hip : Vec3(-hip.x, hip.y, hip.z);
+				sk.offset[thigh] = side == 0 ? hip : mirrorX(hip);
 			}
 		}
 		const double thighPerLeg = body.thigh / (body.thigh + body.shin);

@@ -7,6 +7,7 @@
 
 #include "model/anthropometry.hpp"
 #include "model/body_shape.hpp"
+#include "solve/percentile.hpp"
 #include "solve/shoulder_fit.hpp"
 
 namespace doppel::solve {
@@ -14,15 +15,6 @@ namespace doppel::solve {
 using namespace model;
 
 namespace {
-
-double percentileOf(std::vector<double> v, double p)
-{
-	if (v.empty())
-		return 0.0;
-	std::sort(v.begin(), v.end());
-	size_t i = static_cast<size_t>(std::floor(p * static_cast<double>(v.size() - 1)));
-	return v[std::min(i, v.size() - 1)];
-}
 
 const ObservedMarker *findMarker(const MarkerFrame &f, int marker)
 {

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solve/percentile.hpp"
+
 namespace doppel::solve {
 
 using model::Vec3;
@@ -124,9 +126,7 @@ std::vector<Vec3> straightArmPoints(const std::vector<Vec3> &hands, const Vec3 &
 	reach.reserve(hands.size());
 	for (const Vec3 &h : hands)
 		reach.push_back(glm::length(h - centre));
-	std::vector<double> sorted = reach;
-	std::sort(sorted.begin(), sorted.end());
-	const double longest = sorted[static_cast<size_t>(0.98 * static_cast<double>(sorted.size() - 1))];
+	const double longest = percentileOf(reach, 0.98);
 	std::vector<Vec3> pts;
 	for (size_t i = 0; i < hands.size(); ++i)
 		if (reach[i] >= share * longest)

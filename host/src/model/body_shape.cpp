@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <type_traits>
 
 #include "model/anthropometry.hpp"
 #include "model/human_model.hpp"
@@ -11,28 +12,29 @@ namespace doppel::model {
 
 namespace {
 
-// Calls f(a.field, b.field) for every field of two shapes (Vec3 or double).
+// Calls f(name, a.field, b.field) for every field of two shapes (Vec3 or
+// double), in declaration order: the one list of BodyShape's fields.
 template <class A, class B, class F>
 void forEachFieldPair(A &a, B &b, F &&f)
 {
-	f(a.chest, b.chest);
-	f(a.neck, b.neck);
-	f(a.shoulder, b.shoulder);
-	f(a.hip, b.hip);
-	f(a.upperArm, b.upperArm);
-	f(a.forearm, b.forearm);
-	f(a.hand, b.hand);
-	f(a.thigh, b.thigh);
-	f(a.shin, b.shin);
-	f(a.toe, b.toe);
-	f(a.toeTip, b.toeTip);
-	f(a.headTip, b.headTip);
-	f(a.neckAboveAnkle, b.neckAboveAnkle);
+	f("chest", a.chest, b.chest);
+	f("neck", a.neck, b.neck);
+	f("shoulder", a.shoulder, b.shoulder);
+	f("hip", a.hip, b.hip);
+	f("upperArm", a.upperArm, b.upperArm);
+	f("forearm", a.forearm, b.forearm);
+	f("hand", a.hand, b.hand);
+	f("thigh", a.thigh, b.thigh);
+	f("shin", a.shin, b.shin);
+	f("toe", a.toe, b.toe);
+	f("toeTip", a.toeTip, b.toeTip);
+	f("headTip", a.headTip, b.headTip);
+	f("neckAboveAnkle", a.neckAboveAnkle, b.neckAboveAnkle);
 }
 
 void scaleShape(BodyShape &s, double k)
 {
-	forEachFieldPair(s, s, [k](auto &x, auto &) { x *= k; });
+	forEachFieldPair(s, s, [k](const char *, auto &x, auto &) { x *= k; });
 }
 
 // Standing height of the vertex above the toe joints with the legs straight
@@ -117,7 +119,7 @@ BodyShape meanBodyShape(const std::vector<BodyShape> &shapes)
 	if (shapes.empty())
 		return m;
 	for (const BodyShape &s : shapes)
-		forEachFieldPair(m, s, [](auto &sum, const auto &x) { sum += x; });
+		forEachFieldPair(m, s, [](const char *, auto &sum, const auto &x) { sum += x; });
 	scaleShape(m, 1.0 / static_cast<double>(shapes.size()));
 	return m;
 }
@@ -135,27 +137,14 @@ std::string bodyShapeInitializer(const BodyShape &s)
 {
 	std::string out;
 	char line[160];
-	auto vec = [&](const char *name, const Vec3 &v) {
-		std::snprintf(line, sizeof line, "s.%s = Vec3(%.5f, %.5f, %.5f);\n", name, v.x, v.y, v.z);
+	auto print = [&](const char *name, const auto &x, const auto &) {
+		if constexpr (std::is_same_v<std::decay_t<decltype(x)>, Vec3>)
+			std::snprintf(line, sizeof line, "s.%s = Vec3(%.5f, %.5f, %.5f);\n", name, x.x, x.y, x.z);
+		else
+			std::snprintf(line, sizeof line, "s.%s = %.5f;\n", name, x);
 		out += line;
 	};
-	auto num = [&](const char *name, double v) {
-		std::snprintf(line, sizeof line, "s.%s = %.5f;\n", name, v);
-		out += line;
-	};
-	vec("chest", s.chest);
-	vec("neck", s.neck);
-	vec("shoulder", s.shoulder);
-	vec("hip", s.hip);
-	num("upperArm", s.upperArm);
-	num("forearm", s.forearm);
-	num("hand", s.hand);
-	num("thigh", s.thigh);
-	num("shin", s.shin);
-	vec("toe", s.toe);
-	num("toeTip", s.toeTip);
-	num("headTip", s.headTip);
-	num("neckAboveAnkle", s.neckAboveAnkle);
+	forEachFieldPair(s, s, print);
 	return out;
 }
 

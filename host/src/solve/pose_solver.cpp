@@ -141,17 +141,25 @@ void PoseSolver::reset()
 	lastPosture_ = Posture{};
 }
 
+bool PoseSolver::held(bool seen, double seenAt, double t, double *age, double *conf) const
+{
+	*age = t - seenAt;
+	if (!seen || *age > options_.holdSeconds || *age < 0.0)
+		return false;
+	*conf = std::pow(0.5, *age / options_.halfLifeSeconds);
+	return true;
+}
+
 bool PoseSolver::markerEstimate(int marker, double t, Vec3 *p, double *conf) const
 {
 	if (marker < 0)
 		return false;
 	const TrackedPoint &tp = markers_[marker];
-	double age = t - tp.t;
-	if (!tp.seen || age > options_.holdSeconds || age < 0.0)
+	double age;
+	if (!held(tp.seen, tp.t, t, &age, conf))
 		return false;
 	// Constant-velocity prediction for a short gap, then hold.
 	*p = tp.p + tp.v * std::min(age, 0.1);
-	*conf = std::pow(0.5, age / options_.halfLifeSeconds);
 	return true;
 }
 
@@ -160,11 +168,10 @@ bool PoseSolver::clusterEstimate(int cluster, double t, SegmentPose *pose, doubl
 	if (cluster < 0)
 		return false;
 	const TrackedPose &tp = clusters_[cluster];
-	double age = t - tp.t;
-	if (!tp.seen || age > options_.holdSeconds || age < 0.0)
+	double age;
+	if (!held(tp.seen, tp.t, t, &age, conf))
 		return false;
 	*pose = tp.pose;
-	*conf = std::pow(0.5, age / options_.halfLifeSeconds);
 	return true;
 }
 

@@ -139,6 +139,9 @@ private:
 		SegmentPose pose;
 	};
 	// Current estimate of a marker / cluster with its confidence.
+	// The hold rule both share: whether an input last seen at seenAt is
+	// still held at t, with its age and decayed confidence.
+	bool held(bool seen, double seenAt, double t, double *age, double *conf) const;
 	bool markerEstimate(int marker, double t, Vec3 *p, double *conf) const;
 	bool clusterEstimate(int cluster, double t, SegmentPose *pose, double *conf) const;
 	void solveArm(int side, model::Pose &pose, model::Posture &m, double t, double *conf);

@@ -17,6 +17,10 @@ const char *kHelp =
 	"Error of the 20 segment origins (posture JSONL, matched by frame number).\n"
 	"\n"
 	"  --per-segment        also print the median and p95 per segment\n"
+	"  --true-swivel        also print the error with each elbow and knee turned\n"
+	"                       about its limb axis to the truth's side: what the\n"
+	"                       solve would reach if it knew the swivel, which the\n"
+	"                       booth13 markers do not observe\n"
 	"  --max-median-cm X    exit 3 when the pooled median exceeds X cm\n"
 	"  --max-p95-cm X       exit 3 when the pooled p95 exceeds X cm\n";
 
@@ -33,7 +37,7 @@ std::vector<io::PostureRecord> load(const std::string &path)
 int main(int argc, char **argv)
 {
 	cli::Args args(argc, argv, {"--truth", "--solved", "--max-median-cm", "--max-p95-cm"},
-		       {"--per-segment"});
+		       {"--per-segment", "--true-swivel"});
 	if (args.help()) {
 		std::fputs(kHelp, stdout);
 		return 0;
@@ -68,6 +72,13 @@ int main(int argc, char **argv)
 				std::printf("  %-10s median %6.2f cm  p95 %6.2f cm\n",
 					    std::string(model::segmentName(s)).c_str(), st.segmentMedian[s] * 100.0,
 					    st.segmentP95[s] * 100.0);
+		if (args.has("--true-swivel")) {
+			std::vector<solve::Origins> swivelled;
+			for (size_t i = 0; i < a.size(); ++i)
+				swivelled.push_back(solve::withTrueSwivel(a[i], b[i]));
+			std::printf("doppel-eval: with the true swivels: %s\n",
+				    solve::originErrors(a, swivelled).summary().c_str());
+		}
 		if (st.median * 100.0 > maxMedian || st.p95 * 100.0 > maxP95)
 			return 3;
 	} catch (const io::InputError &e) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <cstdio>
 
 namespace doppel::solve {
@@ -55,6 +56,45 @@ ErrorStats originErrors(const std::vector<Origins> &truth, const std::vector<Ori
 		st.segmentP95[s] = quantile(per[s], 0.95);
 	}
 	return st;
+}
+
+Origins withTrueSwivel(const Origins &truth, const Origins &solved)
+{
+	using namespace model;
+	// Limbs as (root, middle, end) segment origins.
+	constexpr int kLimbs[4][3] = {{kLUpperArm, kLForearm, kLHand},
+				      {kRUpperArm, kRForearm, kRHand},
+				      {kLThigh, kLShin, kLFoot},
+				      {kRThigh, kRShin, kRFoot}};
+	Origins out = solved;
+	for (const auto &limb : kLimbs) {
+		const Vec3 root = solved[limb[0]], end = solved[limb[2]];
+		const double reach = glm::length(end - root);
+		if (reach < 1e-9)
+			continue;
+		const Vec3 axis = (end - root) / reach;
+		// The middle joint's direction across the axis, solved and true
+		// (the true one measured about the true limb's own axis, so a
+		// limb that is only bent differently keeps its bend).
+		auto across = [](const Vec3 &r, const Vec3 &m, const Vec3 &ax) {
+			Vec3 d = m - r;
+			return d - glm::dot(d, ax) * ax;
+		};
+		const double trueReach = glm::length(truth[limb[2]] - truth[limb[0]]);
+		if (trueReach < 1e-9)
+			continue;
+		const Vec3 trueAxis = (truth[limb[2]] - truth[limb[0]]) / trueReach;
+		Vec3 have = across(root, solved[limb[1]], axis);
+		Vec3 want = across(truth[limb[0]], truth[limb[1]], trueAxis);
+		want -= glm::dot(want, axis) * axis; // onto the solved axis's plane
+		if (glm::length(have) < 1e-9 || glm::length(want) < 1e-9)
+			continue; // straight limb: no swivel to take
+		have = glm::normalize(have);
+		want = glm::normalize(want);
+		const double angle = std::atan2(glm::dot(glm::cross(have, want), axis), glm::dot(have, want));
+		out[limb[1]] = root + glm::angleAxis(angle, axis) * (solved[limb[1]] - root);
+	}
+	return out;
 }
 
 } // namespace doppel::solve

@@ -23,4 +23,11 @@ struct ErrorStats {
 // Pools |truth - solved| over all frames and all 20 segments.
 ErrorStats originErrors(const std::vector<Origins> &truth, const std::vector<Origins> &solved);
 
+// The solved origins with each elbow and knee turned about its limb's
+// solved axis (shoulder to wrist, hip to ankle) to the side where the truth
+// has it: the swivel, which no booth13 marker observes, taken from the
+// truth while everything else stays as solved. Evaluating these bounds what
+// any swivel rule could achieve with the rest of the solve unchanged.
+Origins withTrueSwivel(const Origins &truth, const Origins &solved);
+
 } // namespace doppel::solve

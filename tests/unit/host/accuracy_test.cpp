@@ -26,6 +26,7 @@ namespace {
 
 struct Result {
 	solve::ErrorStats clean, noisy;
+	solve::ErrorStats cleanTrueSwivel; // elbows and knees turned to the truth's side
 };
 
 Result measure(const std::string &clipName, bool knownSkeleton)
@@ -56,10 +57,14 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 		std::vector<solve::SolveResult> res = solve::solveSequence(frames, set, opt, &rep);
 		if (std::getenv("DOPPEL_ACCURACY_SEGMENTS"))
 			std::printf("%s %s: %s\n", clipName.c_str(), noisy ? "noisy" : "clean", rep.summary().c_str());
-		std::vector<solve::Origins> solved;
-		for (const auto &x : res)
-			solved.push_back(x.pose.position);
+		std::vector<solve::Origins> solved, swivelled;
+		for (size_t i = 0; i < res.size(); ++i) {
+			solved.push_back(res[i].pose.position);
+			swivelled.push_back(solve::withTrueSwivel(truth[i], solved.back()));
+		}
 		(noisy ? r.noisy : r.clean) = solve::originErrors(truth, solved);
+		if (!noisy)
+			r.cleanTrueSwivel = solve::originErrors(truth, swivelled);
 	}
 	return r;
 }
@@ -82,7 +87,11 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //  - 140_03 lies on the floor for the whole clip, outside what a standing
 //    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
 //    (markers), 13 cm (skeleton); its stature comes from the trunk length.
-//    Its markers-only median (2.79 cm) is the one closest to the bar.
+//    Its markers-only median (2.79 cm) is the one closest to the bar. Even
+//    with its own skeleton and the true elbow and knee swivels the p95 is
+//    6.41 cm: the right ankle, behind the single foot marker of a foot lying
+//    on its side, is placed 5.5 cm off (median) by the level-foot rule, so
+//    this clip cannot meet the bar with booth13's markers.
 struct Clip {
 	const char *name;
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;
@@ -95,12 +104,16 @@ const Clip kClips[] = {
 
 void check(bool knownSkeleton)
 {
-	std::printf("%-8s %-8s | no noise: median   p95 | 2 mm + 5%% dropouts: median   p95\n", "clip",
-		    knownSkeleton ? "skeleton" : "markers");
+	// The last column: the no-noise p95 with each elbow and knee turned to
+	// the truth's side (solve::withTrueSwivel), what the solve would reach
+	// if it knew the swivel, which no booth13 marker observes.
+	std::printf("%-8s %-8s | no noise: median   p95 | 2 mm + 5%% dropouts: median   p95 | true swivel p95\n",
+		    "clip", knownSkeleton ? "skeleton" : "markers");
 	for (const Clip &c : kClips) {
 		Result r = measure(c.name, knownSkeleton);
-		std::printf("%-8s %-8s |          %6.2f %6.2f |                     %6.2f %6.2f  cm\n", c.name, "",
-			    r.clean.median * 100, r.clean.p95 * 100, r.noisy.median * 100, r.noisy.p95 * 100);
+		std::printf("%-8s %-8s |          %6.2f %6.2f |                     %6.2f %6.2f |          %6.2f  cm\n",
+			    c.name, "", r.clean.median * 100, r.clean.p95 * 100, r.noisy.median * 100,
+			    r.noisy.p95 * 100, r.cleanTrueSwivel.p95 * 100);
 		// DOPPEL_ACCURACY_SEGMENTS=1: per-segment clean median/p95, to see
 		// which origins carry the error.
 		if (std::getenv("DOPPEL_ACCURACY_SEGMENTS")) {

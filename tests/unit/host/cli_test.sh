@@ -53,17 +53,20 @@ for p in idle sway punches walk turn squat step; do
 	check "performer $p" sh -c "'$bin/doppel-fake' --performer $p --seconds 3 --height 1.8 | '$bin/doppel-solve' --quiet >/dev/null"
 done
 
-# Accuracy through the tools (16_47 walk, markers-only calibration). The
-# median bar (3 cm) holds; the p95 bar (6 cm) does not with the published
-# anthropometric prior: the stature is measured (1.67 m), but the shoulder
-# joint centres and hips the published proportions put there sit 4-9 cm from
-# CMU subject 16's. p95 is guarded at the measured 8.22 cm (8.29 cm noisy,
-# 8.22 cm over UDP) + margin. See tests/unit/host/accuracy_test.cpp.
+# Accuracy through the tools (16_47 walk, markers-only calibration): the
+# acceptance bars (median 3 cm, p95 6 cm; noisy median 4 cm) hold, measured
+# 0.95/4.60 cm (noisy 1.40/4.91). All nine clips: accuracy_test.cpp.
 clip=data/motions/cmu/16_47.bvh
 check "fake 16_47" "$bin/doppel-fake" --bvh $clip --out "$tmp/m.jsonl" --truth "$tmp/t.jsonl"
 check "solve 16_47" "$bin/doppel-solve" --quiet --in "$tmp/m.jsonl" --out "$tmp/s.jsonl" --bvh-out "$tmp/s.bvh"
-check "eval 16_47 median<=3 p95<=8.5" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/s.jsonl" --max-median-cm 3 --max-p95-cm 8.5
+check "eval 16_47 median<=3 p95<=6" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/s.jsonl" --max-median-cm 3 --max-p95-cm 6
 cat "$tmp/out"
+# --true-swivel: a second line, with a p95 no larger than the first.
+check "eval --true-swivel" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/s.jsonl" --true-swivel
+cat "$tmp/out"
+cp "$tmp/out" "$tmp/swivel.txt"
+check "true swivel p95 <= p95" awk '/p95/ { v = $0; sub(/.*p95 /, "", v); sub(/ cm.*/, "", v); p[NR] = v + 0 }
+	END { exit !(NR == 2 && p[2] <= p[1]) }' "$tmp/swivel.txt"
 check "exported BVH re-imports" "$bin/doppel-fake" --bvh "$tmp/s.bvh" --jointmap tests/fixtures/host/doppel_jointmap.json --out /dev/null
 check "exported BVH has 20 joints" sh -c "test \$(grep -c -E '^[[:space:]]*(ROOT|JOINT) ' '$tmp/s.bvh') = 20"
 # Noisy, with dropouts.
@@ -79,6 +82,6 @@ pid=$!
 sleep 0.3
 check "fake 16_47 over UDP" "$bin/doppel-fake" --bvh $clip --udp 127.0.0.1:$port --jitter-ms 2 --truth "$tmp/tu.jsonl"
 wait $pid || { echo "FAIL doppel-solve --listen"; fail=1; }
-check "eval UDP median<=3 p95<=8.5" "$bin/doppel-eval" --truth "$tmp/tu.jsonl" --solved "$tmp/su.jsonl" --max-median-cm 3 --max-p95-cm 8.5
+check "eval UDP median<=3 p95<=6" "$bin/doppel-eval" --truth "$tmp/tu.jsonl" --solved "$tmp/su.jsonl" --max-median-cm 3 --max-p95-cm 6
 cat "$tmp/out"
 exit $fail

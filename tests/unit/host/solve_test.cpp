@@ -139,6 +139,37 @@ TEST(TwoBoneIk, ReachesTargetsOnThePoleSide)
 	}
 }
 
+TEST(Evaluation, TrueSwivelTurnsOnlyTheMiddleJointsBack)
+{
+	// A bent posture; the "solved" one has the left knee and the right elbow
+	// turned about their limb axes, and the left hand moved: the true swivel
+	// puts the knee and elbow back and leaves everything else as solved.
+	model::Skeleton sk = model::makeSkeleton({});
+	model::Posture m;
+	m.joints[model::kLThigh - 1] = Vec3(-0.9, 0.2, 0.1);
+	m.joints[model::kLShin - 1] = Vec3(1.2, 0.0, 0.0);
+	m.joints[model::kRUpperArm - 1] = Vec3(0.3, 0.5, -0.6);
+	m.joints[model::kRForearm - 1] = Vec3(0.0, -1.4, 0.0);
+	model::Pose truthPose = model::forwardKinematics(sk, m);
+	solve::Origins truth = truthPose.position, solved = truth;
+	auto turn = [&](int root, int mid, int end, double angle) {
+		Vec3 axis = glm::normalize(truth[end] - truth[root]);
+		solved[mid] = truth[root] + glm::angleAxis(angle, axis) * (truth[mid] - truth[root]);
+	};
+	turn(model::kLThigh, model::kLShin, model::kLFoot, 0.7);
+	turn(model::kRUpperArm, model::kRForearm, model::kRHand, -1.1);
+	solved[model::kLHand] += Vec3(0.03, 0.0, 0.0);
+	EXPECT_GT(glm::length(solved[model::kLShin] - truth[model::kLShin]), 0.1);
+	solve::Origins fixed = solve::withTrueSwivel(truth, solved);
+	for (int s = 0; s < model::kSegmentCount; ++s) {
+		const Vec3 want = s == model::kLShin || s == model::kRForearm ? truth[s] : solved[s];
+		EXPECT_LT(glm::length(fixed[s] - want), 1e-9) << model::segmentName(s);
+	}
+	// Turning keeps the solved bone lengths.
+	EXPECT_NEAR(glm::length(fixed[model::kLShin] - fixed[model::kLThigh]),
+		    glm::length(solved[model::kLShin] - solved[model::kLThigh]), 1e-12);
+}
+
 TEST(RigidFit, RecoversRandomTransforms)
 {
 	std::mt19937_64 rng(3);

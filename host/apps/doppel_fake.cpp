@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <queue>
 #include <random>
@@ -31,12 +32,14 @@ using namespace doppel;
 namespace {
 
 const char *kHelp =
-	"usage: doppel-fake (--bvh FILE | --performer NAME) [options]\n"
+	"usage: doppel-fake (--bvh FILE | --performer NAME | --replay FILE) [options]\n"
 	"Fake marker frames from a BVH clip or a scripted performer, for host-only\n"
-	"runs and tests.\n"
+	"runs and tests, or replay recorded ones (marker JSONL) as the box sends them.\n"
 	"\n"
 	"source (default: --performer idle):\n"
 	"  --bvh FILE          BVH clip to perform\n"
+	"  --replay FILE       marker JSONL to send as recorded (e.g. doppel-recon's\n"
+	"                      output), at its frames' times; no degradation, no truth\n"
 	"  --performer NAME    idle, sway, punches, walk, turn, squat, step or arms\n"
 	"                      (arms: straight-arm circles, the calibration move)\n"
 	"  --seconds S         scripted performers: length (default 10)\n"
@@ -90,7 +93,7 @@ struct Packet {
 int main(int argc, char **argv)
 {
 	cli::Args args(argc, argv,
-		       {"--bvh", "--performer", "--seconds", "--fps", "--height", "--arm-scale",
+		       {"--bvh", "--performer", "--replay", "--seconds", "--fps", "--height", "--arm-scale",
 			"--leg-scale", "--cadence", "--jointmap", "--scale", "--markerset", "--noise-mm",
 			"--dropout", "--occlusion-rate", "--occlusion-s", "--seed", "--out", "--truth",
 			"--udp", "--latency-ms", "--jitter-ms", "--packet-loss", "--box-id"},
@@ -121,8 +124,22 @@ int main(int argc, char **argv)
 		std::fprintf(stderr, "doppel-fake: %s\n", args.error().c_str());
 		return 2;
 	}
+	const int sources = args.has("--bvh") + args.has("--performer") + args.has("--replay");
+	if (sources > 1) {
+		std::fprintf(stderr, "doppel-fake: give one of --bvh, --performer and --replay\n");
+		return 2;
+	}
+	if (args.has("--replay")) {
+		for (const char *opt : {"--noise-mm", "--dropout", "--occlusion-rate", "--truth"}) {
+			if (args.has(opt)) {
+				std::fprintf(stderr, "doppel-fake: %s: not with --replay (the frames are sent as recorded)\n",
+					     opt);
+				return 2;
+			}
+		}
+	}
 	std::optional<fake::Script> script;
-	if (!args.has("--bvh")) {
+	if (!args.has("--bvh") && !args.has("--replay")) {
 		std::string name = args.str("--performer", "idle");
 		script = fake::scriptFromName(name);
 		if (!script) {
@@ -139,9 +156,24 @@ int main(int argc, char **argv)
 			io::loadMarkerSet(args.str("--markerset", cli::dataPath("markersets/booth13.json")));
 		std::unique_ptr<io::MappedClip> clip;
 		std::unique_ptr<fake::ScriptedPerformer> performer;
+		std::vector<solve::MarkerFrame> recorded;
 		int frames;
 		double dt;
-		if (script) {
+		if (args.has("--replay")) {
+			const std::string path = args.str("--replay", "");
+			std::ifstream in(path);
+			if (!in)
+				throw io::InputError(path + ": cannot open file");
+			recorded = io::readMarkerJsonl(in, set, path);
+			if (recorded.empty())
+				throw io::InputError(path + ": no marker frames");
+			for (size_t i = 1; i < recorded.size(); ++i)
+				if (!(recorded[i].t >= recorded[i - 1].t))
+					throw io::InputError(path + ": frame " + std::to_string(recorded[i].frame) +
+							     ": t goes backwards");
+			frames = static_cast<int>(recorded.size());
+			dt = 0.0;
+		} else if (script) {
 			performer = std::make_unique<fake::ScriptedPerformer>(*script, sc);
 			dt = 1.0 / fps;
 			frames = std::max(1, static_cast<int>(seconds * fps));
@@ -155,7 +187,11 @@ int main(int argc, char **argv)
 			frames = clip->frameCount();
 			dt = clip->frameTime();
 		}
+		// Replayed frames are paced (and stamped on the box clock) from
+		// their first frame's time.
+		const double t0 = recorded.empty() ? 0.0 : recorded.front().t;
 		auto poseAt = [&](int i) {
+			assert(clip || performer);
 			return clip ? clip->pose(i)
 				    : model::forwardKinematics(performer->skeleton(), performer->posture(i * dt));
 		};
@@ -186,7 +222,7 @@ int main(int argc, char **argv)
 					std::this_thread::sleep_for(std::chrono::microseconds(100));
 				}
 				uint64_t tExp = static_cast<uint64_t>(start) +
-						static_cast<uint64_t>(std::llround(p.frame.t * 1e9));
+						static_cast<uint64_t>(std::llround((p.frame.t - t0) * 1e9));
 				doppel_marker_frame w = io::toWireFrame(p.frame, set, tExp);
 				w.t_processed_ns = tExp + static_cast<uint64_t>(latencyMs * 0.8e6);
 				// Box clock: the wall clock when paced, else simulated time
@@ -204,12 +240,19 @@ int main(int argc, char **argv)
 		};
 		fake::MarkerSynth synth(set, so);
 		for (int i = 0; i < frames; ++i) {
-			model::Pose pose = poseAt(i);
-			double t = i * dt;
-			solve::MarkerFrame mf = synth.frame(pose, i, t);
+			solve::MarkerFrame mf;
+			double t;
+			if (!recorded.empty()) {
+				mf = std::move(recorded[i]);
+				t = mf.t - t0; // paced from the first frame
+			} else {
+				t = i * dt;
+				mf = synth.frame(poseAt(i), i, t);
+			}
 			if (out)
 				*out << io::formatMarkerLine(mf, set) << '\n';
 			if (truth) {
+				model::Pose pose = poseAt(i);
 				io::PostureRecord r;
 				r.frame = i;
 				r.t = t;

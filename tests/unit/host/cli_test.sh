@@ -69,6 +69,19 @@ check "true swivel p95 <= p95" awk '/p95/ { v = $0; sub(/.*p95 /, "", v); sub(/ 
 	END { exit !(NR == 2 && p[2] <= p[1]) }' "$tmp/swivel.txt"
 check "exported BVH re-imports" "$bin/doppel-fake" --bvh "$tmp/s.bvh" --jointmap tests/fixtures/host/doppel_jointmap.json --out /dev/null
 check "exported BVH has 20 joints" sh -c "test \$(grep -c -E '^[[:space:]]*(ROOT|JOINT) ' '$tmp/s.bvh') = 20"
+# --replay sends recorded marker frames as they are: the replayed file
+# solves to the same figures as the original.
+check "replay 16_47" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --out "$tmp/r.jsonl"
+check "solve replayed" "$bin/doppel-solve" --quiet --in "$tmp/r.jsonl" --out "$tmp/sr.jsonl"
+"$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/s.jsonl" >"$tmp/e1.txt"
+"$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/sr.jsonl" >"$tmp/e2.txt"
+check "replayed solves the same" cmp "$tmp/e1.txt" "$tmp/e2.txt"
+cat "$tmp/e2.txt"
+check_error "replay with noise" 2 "--noise-mm: not with --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --noise-mm 2
+check_error "replay and bvh" 2 "give one of --bvh, --performer and --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --bvh $clip
+printf '{"frame":0,"t":1,"markers":[]}\n{"frame":1,"t":0.5,"markers":[]}\n' >"$tmp/back.jsonl"
+check_error "replay, time backwards" 1 "back.jsonl: frame 1: t goes backwards" "$bin/doppel-fake" --replay "$tmp/back.jsonl" --out "$tmp/x"
+check_error "replay, malformed" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-fake" --replay tests/fixtures/host/bad_markers.jsonl
 # Noisy, with dropouts.
 check "fake 16_47 noisy" "$bin/doppel-fake" --bvh $clip --noise-mm 2 --dropout 0.05 --out "$tmp/mn.jsonl" --truth "$tmp/tn.jsonl"
 check "solve 16_47 noisy" "$bin/doppel-solve" --quiet --in "$tmp/mn.jsonl" --out "$tmp/sn.jsonl"

@@ -1,0 +1,32 @@
+#!/bin/sh
+# scripts/demo end to end on the programs already built (no install, no
+# build): the simulated box's markers all reach the solver, the
+# CMU walk streams with the 1 % loss asked for, the walk scores within the
+# accuracy bars, and the outputs are written.
+# usage: demo_test.sh BUILD_DIR   (run from the repository root)
+set -u
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0
+if ! DOPPEL_BUILD_DIR=$1 DOPPEL_DEMO_SKIP_BUILD=1 bash scripts/demo --seconds 3 --out "$tmp/out" >"$tmp/log" 2>&1; then
+	echo "FAIL scripts/demo exited non-zero"; cat "$tmp/log"; exit 1
+fi
+cat "$tmp/log"
+want() { # legend, extended regex the log must match
+	if grep -Eq -- "$2" "$tmp/log"; then echo "ok   $1"; else echo "FAIL $1: no line matches '$2'"; fail=1; fi
+}
+want "box reconstructs and labels" "box: 900 camera images -> 300 marker frames, [0-9]+ markers reconstructed, [0-9]+ labelled"
+want "booth stream, no bad or rejected datagrams" "received [0-9]+ frames, [0-9]+ lost, [0-9]+ late, 0 duplicates, 0 bad, 0 rejected"
+# All 300 frames arrive (loopback; 1 % slack for a starved CI machine).
+if awk '/received [0-9]+ frames/ { n = $0; sub(/.*received /, "", n); sub(/ frames.*/, "", n); if (!seen++) first = n + 0 }
+	END { exit !(first >= 297) }' "$tmp/log"; then echo "ok   booth stream complete"; else echo "FAIL booth stream incomplete"; fail=1; fi
+want "walk stream received" "received 4[0-9][0-9] frames, [0-9]+ lost"
+want "calibrated twice" "calibration: .* stature"
+# The walk's accuracy: median <= 3 cm, p95 <= 6 cm (noisy, lossy stream).
+if awk '/accuracy against the clip/ { m = $0; sub(/.*median /, "", m); sub(/ cm.*/, "", m)
+	p = $0; sub(/.*p95 /, "", p); sub(/ cm.*/, "", p); found = 1; ok = (m + 0 <= 3 && p + 0 <= 6) }
+	END { exit !(found && ok) }' "$tmp/log"; then echo "ok   walk accuracy"; else echo "FAIL walk accuracy"; fail=1; fi
+for f in booth.bvh booth.posture.jsonl cmu_16_47.bvh cmu_16_47.posture.jsonl; do
+	if [ -s "$tmp/out/$f" ]; then echo "ok   wrote $f"; else echo "FAIL $f missing or empty"; fail=1; fi
+done
+exit $fail

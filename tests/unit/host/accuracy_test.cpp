@@ -87,11 +87,11 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //  - 140_03 lies on the floor for the whole clip, outside what a standing
 //    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
 //    (markers), 13 cm (skeleton); its stature comes from the trunk length.
-//    Its markers-only median (2.79 cm) is the one closest to the bar. Even
-//    with its own skeleton and the true elbow and knee swivels the p95 is
-//    6.41 cm: the right ankle, behind the single foot marker of a foot lying
-//    on its side, is placed 5.5 cm off (median) by the level-foot rule, so
-//    this clip cannot meet the bar with booth13's markers.
+//    Its markers-only median (2.79 cm) is the one closest to the bar. Given
+//    the true elbow and knee swivels, which no booth13 marker observes, the
+//    p95 would be 7.16 cm (markers) and 6.41 cm (own skeleton): the rest is
+//    mostly the right ankle, behind the single marker of a foot lying on its
+//    side, placed 5.5 cm off (median) by the level-foot rule.
 struct Clip {
 	const char *name;
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;

@@ -17,6 +17,7 @@ namespace {
 
 constexpr size_t kMaxJoints = 1024;
 constexpr size_t kMaxValues = 10'000'000;
+constexpr double kMaxMagnitude = 1e6; // any number in the file
 
 // Whitespace tokenizer that remembers line numbers for messages.
 class Lexer {
@@ -60,6 +61,16 @@ public:
 			fail(field, "not a finite number: '" + shorten(t) + "'");
 		return v;
 	}
+	// An offset or motion value: lengths in any unit (mm included) and
+	// angles in degrees stay far below 1e6; beyond it the value is garbage.
+	double value(const std::string &t, const std::string &field)
+	{
+		double v = parseNumber(t, field);
+		if (std::abs(v) > kMaxMagnitude)
+			fail(field, "number out of range (|x| > 1e6): '" + shorten(t) + "'");
+		return v;
+	}
+	double value(const std::string &field) { return value(expectToken(field), field); }
 	// Rest of the current line (after skipping leading blanks), advancing past it.
 	std::string restOfLine()
 	{
@@ -139,7 +150,7 @@ void parseJointBody(Lexer &lx, BvhClip &clip, int self, int depth)
 	lx.expect("OFFSET", "OFFSET");
 	Vec3 off;
 	for (int k = 0; k < 3; ++k)
-		off[k] = lx.number("OFFSET");
+		off[k] = lx.value("OFFSET");
 	clip.joints[self].offset = off;
 	lx.expect("CHANNELS", "CHANNELS");
 	std::string countText = lx.expectToken("CHANNELS");
@@ -184,7 +195,7 @@ void parseJointBody(Lexer &lx, BvhClip &clip, int self, int depth)
 			lx.expect("OFFSET", "End Site OFFSET");
 			Vec3 e;
 			for (int k = 0; k < 3; ++k)
-				e[k] = lx.number("End Site OFFSET");
+				e[k] = lx.value("End Site OFFSET");
 			lx.expect("}", "End Site");
 			clip.joints[self].hasEnd = true;
 			clip.joints[self].endOffset = e;
@@ -245,7 +256,7 @@ BvhClip parseBvh(const std::string &text, const std::string &source)
 			if (n >= clip.channelCount)
 				lx.fail("MOTION", "frame " + std::to_string(got) + " has more than " +
 							  std::to_string(clip.channelCount) + " values");
-			clip.values.push_back(lx.parseNumber(tok, "MOTION"));
+			clip.values.push_back(lx.value(tok, "MOTION"));
 			++n;
 		}
 		if (n != clip.channelCount)

@@ -45,7 +45,7 @@ struct BvhClip {
 // path). Throws InputError "SOURCE:LINE: FIELD: PROBLEM" on malformed input:
 // unknown keywords, bad numbers, wrong channel counts, frame lines with the
 // wrong number of values, more or fewer frames than "Frames:" says, non-finite
-// values, or more than 1024 joints / 1e7 values.
+// values or values beyond +-1e6, or more than 1024 joints / 1e7 values.
 BvhClip parseBvh(const std::string &text, const std::string &source);
 // Read and parse a file. Throws InputError (also when it cannot be read).
 BvhClip loadBvh(const std::string &path);

@@ -1,11 +1,19 @@
 #include "io/joint_map.hpp"
 
+#include <cmath>
+
 #include "io/json_util.hpp"
 
 namespace doppel::io {
 
 using namespace json_util;
 using model::kSegmentCount;
+
+namespace {
+constexpr double kMaxBoneMetres = 10.0;      // a segment's offset from its parent
+constexpr double kMinLimbBoneMetres = 0.01;  // upper arm, forearm, thigh, shin
+constexpr double kMaxPositionMetres = 1000.0; // any position channel, scaled
+} // namespace
 
 JointMap parseJointMap(const std::string &text, const std::string &source)
 {
@@ -90,6 +98,36 @@ MappedClip::MappedClip(BvhClip clip, const JointMap &map, const std::string &sou
 	// Pelvis tip for the capsule: between the hips.
 	skeleton_.tip[model::kPelvis] =
 		0.5 * (skeleton_.offset[model::kLThigh] + skeleton_.offset[model::kRThigh]);
+
+	// A skeleton the solver and the synthesiser can work with: the limb
+	// bones have length, and nothing is larger than a body at this scale.
+	const std::string at = source + ": joint map " + map.name + " at " + std::to_string(scale_) + " m/unit: ";
+	for (int s = 1; s < kSegmentCount; ++s) {
+		const double len = glm::length(skeleton_.offset[s]);
+		if (len > kMaxBoneMetres)
+			throw InputError(at + "segment " + std::string(model::segmentName(s)) + " starts " +
+					 std::to_string(len) + " m from its parent (more than " +
+					 std::to_string(static_cast<int>(kMaxBoneMetres)) + " m): wrong scale?");
+	}
+	for (int s : {model::kLForearm, model::kLHand, model::kRForearm, model::kRHand, model::kLShin,
+		      model::kLFoot, model::kRShin, model::kRFoot}) {
+		if (glm::length(skeleton_.offset[s]) < kMinLimbBoneMetres)
+			throw InputError(at + "segment " + std::string(model::segmentName(s)) +
+					 " starts where its parent does: a limb bone of zero length");
+	}
+	// Positions in the motion (root and any other position channels).
+	for (int f = 0; f < clip_.frameCount; ++f) {
+		const double *v = clip_.frame(f);
+		for (const BvhJoint &jt : clip_.joints)
+			for (size_t c = 0; c < jt.channels.size(); ++c) {
+				BvhChannel ch = jt.channels[c];
+				bool position = ch == BvhChannel::kXpos || ch == BvhChannel::kYpos || ch == BvhChannel::kZpos;
+				if (position && std::abs(v[jt.firstChannel + c] * scale_) > kMaxPositionMetres)
+					throw InputError(source + ": MOTION: frame " + std::to_string(f) + ": joint '" +
+							 jt.name + "' is more than 1 km from the origin at " +
+							 std::to_string(scale_) + " m/unit: wrong scale?");
+			}
+	}
 }
 
 model::Pose MappedClip::pose(int i) const

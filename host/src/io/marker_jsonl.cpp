@@ -82,8 +82,52 @@ solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set
 	return f;
 }
 
+namespace {
+
+std::string shortNumber(double v)
+{
+	char buf[32];
+	std::snprintf(buf, sizeof buf, "%g", v);
+	return buf;
+}
+
+// What the writer refuses, so that it never writes a line the reader (or
+// any JSON parser: nan, inf) would reject: the reader's own ranges.
+void checkWritable(const MarkerFrame &f, const MarkerSet &set)
+{
+	auto bad = [&](const std::string &field, double v) {
+		throw InputError("marker frame " + std::to_string(f.frame) + ": " + field + ": value " +
+				 shortNumber(v) + " not writable (not finite or out of range)");
+	};
+	auto within = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+	if (!within(f.t, -1e9, 1e9))
+		bad("t", f.t);
+	for (const auto &m : f.markers) {
+		const std::string at = m.marker >= 0 ? set.markers[m.marker].label : "unlabelled " + std::to_string(m.trackId);
+		for (int k = 0; k < 3; ++k)
+			if (!within(m.position[k], -100.0, 100.0))
+				bad("marker " + at + ".p", m.position[k]);
+		if (!within(m.residualMm, 0.0, 1e6))
+			bad("marker " + at + ".res_mm", m.residualMm);
+	}
+	for (const auto &sg : f.segments) {
+		const std::string at = "segment " + set.clusters[sg.cluster].name;
+		for (int k = 0; k < 3; ++k)
+			if (!within(sg.position[k], -100.0, 100.0))
+				bad(at + ".p", sg.position[k]);
+		for (int k = 0; k < 4; ++k)
+			if (!within(sg.rotation[k], -1.0 - 1e-9, 1.0 + 1e-9))
+				bad(at + ".q", sg.rotation[k]);
+		if (!within(sg.errorMm, 0.0, 1e6))
+			bad(at + ".err_mm", sg.errorMm);
+	}
+}
+
+} // namespace
+
 std::string formatMarkerLine(const MarkerFrame &f, const MarkerSet &set)
 {
+	checkWritable(f, set);
 	std::string out;
 	out.reserve(1500);
 	char buf[256];

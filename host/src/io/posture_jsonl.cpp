@@ -1,5 +1,6 @@
 #include "io/posture_jsonl.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <istream>
 
@@ -12,8 +13,22 @@ using model::kSegmentCount;
 
 namespace {
 
-void appendVec(std::string &out, const model::Vec3 &v)
+std::string shortNumber(double v)
 {
+	char buf[32];
+	std::snprintf(buf, sizeof buf, "%g", v);
+	return buf;
+}
+
+// Refuses what the reader would reject (or no JSON parser reads: nan, inf),
+// so a line is never written that cannot be read back.
+void appendVec(std::string &out, const model::Vec3 &v, double limit, int64_t frame, const std::string &field)
+{
+	for (int k = 0; k < 3; ++k)
+		if (!(std::isfinite(v[k]) && std::abs(v[k]) <= limit))
+			throw InputError("posture frame " + std::to_string(frame) + ": " + field + ": value " +
+					 shortNumber(v[k]) + " not writable (not finite or beyond " +
+					 shortNumber(limit) + ")");
 	char buf[96];
 	std::snprintf(buf, sizeof buf, "[%.6f,%.6f,%.6f]", v.x, v.y, v.z);
 	out += buf;
@@ -23,6 +38,9 @@ void appendVec(std::string &out, const model::Vec3 &v)
 
 std::string formatPostureLine(const PostureRecord &r)
 {
+	if (!(std::isfinite(r.t) && std::abs(r.t) <= 1e9))
+		throw InputError("posture frame " + std::to_string(r.frame) + ": t: value " + shortNumber(r.t) +
+				 " not writable (not finite or beyond 1e9)");
 	std::string out;
 	out.reserve(2200);
 	char buf[96];
@@ -35,12 +53,12 @@ std::string formatPostureLine(const PostureRecord &r)
 		out += '"';
 		out += model::segmentName(s);
 		out += "\":";
-		appendVec(out, r.origins[s]);
+		appendVec(out, r.origins[s], 1e4, r.frame, "origins." + std::string(model::segmentName(s)));
 	}
 	out += "},\"root\":{\"p\":";
-	appendVec(out, r.posture.rootPosition);
+	appendVec(out, r.posture.rootPosition, 1e4, r.frame, "root.p");
 	out += ",\"q\":";
-	appendVec(out, r.posture.rootRotation);
+	appendVec(out, r.posture.rootRotation, 1e3, r.frame, "root.q");
 	out += "},\"joints\":{";
 	for (int s = 1; s < kSegmentCount; ++s) {
 		if (s > 1)
@@ -48,12 +66,17 @@ std::string formatPostureLine(const PostureRecord &r)
 		out += '"';
 		out += model::segmentName(s);
 		out += "\":";
-		appendVec(out, r.posture.joints[s - 1]);
+		appendVec(out, r.posture.joints[s - 1], 1e3, r.frame, "joints." + std::string(model::segmentName(s)));
 	}
 	out += '}';
 	if (r.confidence) {
 		out += ",\"confidence\":{";
 		for (int s = 0; s < kSegmentCount; ++s) {
+			const double c = (*r.confidence)[s];
+			if (!(c >= 0.0 && c <= 1.0))
+				throw InputError("posture frame " + std::to_string(r.frame) + ": confidence." +
+						 std::string(model::segmentName(s)) + ": value " + shortNumber(c) +
+						 " not writable (not in 0..1)");
 			std::snprintf(buf, sizeof buf, "%s\"%s\":%.3f", s ? "," : "",
 				      std::string(model::segmentName(s)).c_str(), (*r.confidence)[s]);
 			out += buf;

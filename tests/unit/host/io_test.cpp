@@ -84,6 +84,9 @@ TEST(Bvh, MalformedInputGivesOneLineErrors)
 		 {"CHANNELS", "Wrotation"}},
 		{"bad number", replace("OFFSET 0 2 0", "OFFSET 0 two 0"), {"mem:8", "OFFSET", "two"}},
 		{"nan offset", replace("OFFSET 0 2 0", "OFFSET 0 nan 0"), {"OFFSET", "finite"}},
+		{"huge offset", replace("OFFSET 0 2 0", "OFFSET 0 1e308 0"), {"mem:8", "OFFSET", "out of range"}},
+		{"huge motion value", replace("1 10 0 90 0 0 0 0 0 0 0 45", "1 10 0 90 0 0 0 0 0 0 0 4e6"),
+		 {"mem:29", "MOTION", "out of range", "4e6"}},
 		{"extra brace", replace("MOTION", "}\nMOTION"), {"mem:25", "MOTION", "got '}'"}},
 		{"frame too short", replace("1 10 0 90 0 0 0 0 0 0 0 45", "1 10 0 90 0 0"),
 		 {"mem:29", "MOTION", "frame 1 has 6 values, expected 12"}},
@@ -243,6 +246,40 @@ TEST(JointMap, Malformed)
 		    {"clip", "chest", "Spine9", "not a joint"}, "joint not in clip");
 }
 
+TEST(JointMap, MappedClipRejectsSkeletonsNoBodyHas)
+{
+	io::JointMap map = io::loadJointMap("data/jointmaps/cmu.json");
+	const std::string good = slurp("data/motions/cmu/16_47.bvh");
+	// Every OFFSET zero: limb bones of no length (the solver would divide by them).
+	std::string zero;
+	{
+		std::istringstream in(good);
+		std::string line;
+		bool motion = false;
+		while (std::getline(in, line)) {
+			motion = motion || line.rfind("MOTION", 0) == 0;
+			size_t at = line.find("OFFSET");
+			if (!motion && at != std::string::npos)
+				line = line.substr(0, at) + "OFFSET 0 0 0";
+			zero += line + "\n";
+		}
+	}
+	expectError([&] { io::MappedClip(io::parseBvh(zero, "z.bvh"), map, "z.bvh"); },
+		    {"z.bvh", "lforearm", "zero length"}, "zero offsets");
+	// A scale that makes the body kilometres tall.
+	io::JointMap huge = map;
+	huge.scale = 1000.0;
+	expectError([&] { io::MappedClip(io::parseBvh(good, "h.bvh"), huge, "h.bvh"); },
+		    {"h.bvh", "m/unit", "wrong scale"}, "huge scale");
+	// A root position 1e5 units out (6.6 km at 0.066 m/unit).
+	std::string far = good;
+	size_t motion = far.find("Frame Time:");
+	size_t line = far.find('\n', motion) + 1;
+	far.replace(line, far.find(' ', line) - line, "100000");
+	expectError([&] { io::MappedClip(io::parseBvh(far, "f.bvh"), map, "f.bvh"); },
+		    {"f.bvh", "MOTION: frame 0", "Hips", "1 km"}, "far root");
+}
+
 TEST(MarkerSet, Booth13Loads)
 {
 	solve::MarkerSet ms = io::loadMarkerSet("data/markersets/booth13.json");
@@ -328,6 +365,11 @@ TEST(MarkerJsonl, RoundTripAndDesignExample)
 	EXPECT_LT(glm::length(h.markers[0].position - f.markers[0].position), 1e-6);
 	EXPECT_EQ(h.segments[0].cluster, f.segments[0].cluster);
 	EXPECT_NEAR(h.segments[0].errorMm, 0.6, 1e-9);
+	// The writer refuses what the reader would reject.
+	f.markers[0].position.x = INFINITY;
+	expectError([&] { io::formatMarkerLine(f, ms); }, {"marker frame 120", "lhand.p", "not writable"}, "inf");
+	f.markers[0].position.x = 150.0;
+	expectError([&] { io::formatMarkerLine(f, ms); }, {"lhand.p", "not writable"}, "beyond 100 m");
 }
 
 TEST(MarkerJsonl, Malformed)
@@ -387,4 +429,10 @@ TEST(PostureJsonl, RoundTrip)
 	EXPECT_DOUBLE_EQ((*b.confidence)[3], 0.5);
 	expectError([] { io::parsePostureLine("{\"frame\":1,\"t\":0,\"origins\":{}}", "p:2"); },
 		    {"p:2", "joints", "missing"}, "no joints");
+	// The writer refuses what the reader would reject (nan is not JSON).
+	r.origins[model::kLShin].y = NAN;
+	expectError([&] { io::formatPostureLine(r); }, {"posture frame 17", "origins.lshin", "not writable"}, "nan");
+	r.origins[model::kLShin].y = 0.0;
+	r.posture.joints[model::kLUpperArm - 1].x = 1e300;
+	expectError([&] { io::formatPostureLine(r); }, {"joints.lupperarm", "not writable"}, "huge");
 }

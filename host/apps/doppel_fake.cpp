@@ -10,6 +10,8 @@
 #include "cli.hpp"
 #include <algorithm>
 #include <cassert>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <queue>
 #include <random>
@@ -39,7 +41,9 @@ const char *kHelp =
 	"source (default: --performer idle):\n"
 	"  --bvh FILE          BVH clip to perform\n"
 	"  --replay FILE       marker JSONL to send as recorded (e.g. doppel-recon's\n"
-	"                      output), at its frames' times; no degradation, no truth\n"
+	"                      output; paced at its frames' times with --realtime);\n"
+	"                      no degradation, no truth, no scripted-performer or BVH\n"
+	"                      options; frame numbers up to 2^32-1, gaps up to 10 s\n"
 	"  --performer NAME    idle, sway, punches, walk, turn, squat, step or arms\n"
 	"                      (arms: straight-arm circles, the calibration move)\n"
 	"  --seconds S         scripted performers: length (default 10)\n"
@@ -81,11 +85,15 @@ std::ostream *openOut(const std::string &path, std::unique_ptr<std::ofstream> &o
 
 namespace {
 
+constexpr double kMaxReplayGap = 10.0; // seconds between replayed frames
+
 struct Packet {
 	int64_t due; // host ns
 	uint32_t seq;
 	solve::MarkerFrame frame;
-	bool operator>(const Packet &o) const { return due > o.due; }
+	// Packets due at the same moment (equal frame times, no jitter) leave in
+	// sequence order.
+	bool operator>(const Packet &o) const { return due != o.due ? due > o.due : seq > o.seq; }
 };
 
 } // namespace
@@ -130,7 +138,9 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	if (args.has("--replay")) {
-		for (const char *opt : {"--noise-mm", "--dropout", "--occlusion-rate", "--truth"}) {
+		for (const char *opt : {"--noise-mm", "--dropout", "--occlusion-rate", "--occlusion-s", "--truth", "--seconds",
+					"--fps", "--height", "--arm-scale", "--leg-scale", "--cadence", "--jointmap",
+					"--scale"}) {
 			if (args.has(opt)) {
 				std::fprintf(stderr, "doppel-fake: %s: not with --replay (the frames are sent as recorded)\n",
 					     opt);
@@ -167,10 +177,21 @@ int main(int argc, char **argv)
 			recorded = io::readMarkerJsonl(in, set, path);
 			if (recorded.empty())
 				throw io::InputError(path + ": no marker frames");
-			for (size_t i = 1; i < recorded.size(); ++i)
-				if (!(recorded[i].t >= recorded[i - 1].t))
-					throw io::InputError(path + ": frame " + std::to_string(recorded[i].frame) +
-							     ": t goes backwards");
+			// What the wire and a paced replay can carry: 32-bit frame
+			// numbers, time that does not go back or stall the sender.
+			for (size_t i = 0; i < recorded.size(); ++i) {
+				const std::string at = path + ": frame " + std::to_string(recorded[i].frame);
+				if (recorded[i].frame > 0xffffffffLL)
+					throw io::InputError(at + ": frame number beyond the wire's 32 bits (4294967295)");
+				if (i == 0)
+					continue;
+				const double step = recorded[i].t - recorded[i - 1].t;
+				if (!(step >= 0.0))
+					throw io::InputError(at + ": t goes backwards");
+				if (step > kMaxReplayGap)
+					throw io::InputError(at + ": t jumps " + std::to_string(step) +
+							     " s after the previous frame (more than 10 s)");
+			}
 			frames = static_cast<int>(recorded.size());
 			dt = 0.0;
 		} else if (script) {
@@ -209,6 +230,7 @@ int main(int argc, char **argv)
 		const int64_t start = io::monotonicNs();
 		uint32_t seq = 0;
 		uint64_t sendErrors = 0;
+		int lastSendError = 0;
 		auto sendDue = [&](int64_t until) {
 			while (!queue.empty() && queue.top().due <= until) {
 				Packet p = queue.top();
@@ -234,8 +256,13 @@ int main(int argc, char **argv)
 				h.sequence = p.seq;
 				h.flags = DOPPEL_HDR_SIMULATED;
 				std::vector<uint8_t> bytes;
-				if (wire::encode(h, w, bytes) != 0 || udp->send(bytes) != 0)
+				if (wire::encode(h, w, bytes) != 0) {
 					++sendErrors;
+					lastSendError = EINVAL;
+				} else if (int rc = udp->send(bytes); rc != 0) {
+					++sendErrors;
+					lastSendError = -rc;
+				}
 			}
 		};
 		fake::MarkerSynth synth(set, so);
@@ -274,12 +301,18 @@ int main(int argc, char **argv)
 		}
 		if (udp)
 			sendDue(INT64_MAX);
-		if (sendErrors)
-			std::fprintf(stderr, "doppel-fake: %llu datagrams failed to send\n",
-				     static_cast<unsigned long long>(sendErrors));
-		if ((out && !out->flush()) || (truth && !truth->flush())) {
-			std::fprintf(stderr, "doppel-fake: write error\n");
+		if (sendErrors) {
+			std::fprintf(stderr, "doppel-fake: --udp %s: %llu of %u datagrams failed to send (last error: %s)\n",
+				     args.str("--udp", "").c_str(), static_cast<unsigned long long>(sendErrors), seq,
+				     std::strerror(lastSendError));
 			return 1;
+		}
+		for (auto [stream, option] : {std::pair{out, "--out"}, std::pair{truth, "--truth"}}) {
+			if (stream && !stream->flush()) {
+				std::fprintf(stderr, "doppel-fake: %s %s: write error\n", option,
+					     args.str(option, "-").c_str());
+				return 1;
+			}
 		}
 	} catch (const io::InputError &e) {
 		std::fprintf(stderr, "doppel-fake: %s\n", e.what());

@@ -82,6 +82,12 @@ check_error "replay and bvh" 2 "give one of --bvh, --performer and --replay" "$b
 printf '{"frame":0,"t":1,"markers":[]}\n{"frame":1,"t":0.5,"markers":[]}\n' >"$tmp/back.jsonl"
 check_error "replay, time backwards" 1 "back.jsonl: frame 1: t goes backwards" "$bin/doppel-fake" --replay "$tmp/back.jsonl" --out "$tmp/x"
 check_error "replay, malformed" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-fake" --replay tests/fixtures/host/bad_markers.jsonl
+printf '{"frame":0,"t":0,"markers":[]}\n{"frame":1,"t":100000,"markers":[]}\n' >"$tmp/gap.jsonl"
+check_error "replay, long gap" 1 "gap.jsonl: frame 1: t jumps" "$bin/doppel-fake" --replay "$tmp/gap.jsonl" --out "$tmp/x"
+printf '{"frame":5000000000,"t":0,"markers":[]}\n' >"$tmp/bigframe.jsonl"
+check_error "replay, 33-bit frame" 1 "beyond the wire's 32 bits" "$bin/doppel-fake" --replay "$tmp/bigframe.jsonl" --out "$tmp/x"
+check_error "replay with --seconds" 2 "--seconds: not with --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --seconds 3
+check_error "truth unwritable" 1 "--truth /dev/full: write error" "$bin/doppel-fake" --performer idle --seconds 1 --out /dev/null --truth /dev/full
 # Noisy, with dropouts.
 check "fake 16_47 noisy" "$bin/doppel-fake" --bvh $clip --noise-mm 2 --dropout 0.05 --out "$tmp/mn.jsonl" --truth "$tmp/tn.jsonl"
 check "solve 16_47 noisy" "$bin/doppel-solve" --quiet --in "$tmp/mn.jsonl" --out "$tmp/sn.jsonl"
@@ -95,6 +101,19 @@ pid=$!
 sleep 0.3
 check "fake 16_47 over UDP" "$bin/doppel-fake" --bvh $clip --udp 127.0.0.1:$port --jitter-ms 2 --truth "$tmp/tu.jsonl"
 wait $pid || { echo "FAIL doppel-solve --listen"; fail=1; }
+# Replay over UDP of frames that share their times (ten per t): every frame
+# arrives, in order.
+awk '{ sub(/"t":[0-9.]+/, sprintf("\"t\":%.1f", int((NR - 1) / 10) / 10)); print }' "$tmp/m.jsonl" >"$tmp/samet.jsonl"
+"$bin/doppel-solve" --listen 127.0.0.1:$port --idle-ms 500 --out "$tmp/ss.jsonl" 2>"$tmp/ss.err" &
+pid=$!
+sleep 0.3
+check "replay equal times over UDP" "$bin/doppel-fake" --replay "$tmp/samet.jsonl" --udp 127.0.0.1:$port
+wait $pid || { echo "FAIL doppel-solve --listen (replay)"; fail=1; }
+n=$(wc -l <"$tmp/m.jsonl")
+check "all $n replayed frames in order" grep -q "received $n frames, 0 lost, 0 late" "$tmp/ss.err"
+cat "$tmp/ss.err"
+# Nobody listening: the send failures are reported and the exit is non-zero.
+check_error "udp, nobody listening" 1 "datagrams failed to send" "$bin/doppel-fake" --replay "$tmp/samet.jsonl" --udp 127.0.0.1:$((port + 1))
 check "eval UDP median<=3 p95<=6" "$bin/doppel-eval" --truth "$tmp/tu.jsonl" --solved "$tmp/su.jsonl" --max-median-cm 3 --max-p95-cm 6
 cat "$tmp/out"
 exit $fail

@@ -18,9 +18,9 @@ const char *kHelp =
 	"\n"
 	"  --per-segment        also print the median and p95 per segment\n"
 	"  --true-swivel        also print the error with each elbow and knee turned\n"
-	"                       about its limb axis to the truth's side: what the\n"
-	"                       solve would reach if it knew the swivel, which the\n"
-	"                       booth13 markers do not observe\n"
+	"                       about its limb axis to the swivel angle nearest the\n"
+	"                       truth: what a perfect swivel rule would give there\n"
+	"                       (the booth13 markers do not observe the swivel)\n"
 	"  --max-median-cm X    exit 3 when the pooled median exceeds X cm\n"
 	"  --max-p95-cm X       exit 3 when the pooled p95 exceeds X cm\n";
 

@@ -73,22 +73,17 @@ Origins withTrueSwivel(const Origins &truth, const Origins &solved)
 		if (reach < 1e-9)
 			continue;
 		const Vec3 axis = (end - root) / reach;
-		// The middle joint's direction across the axis, solved and true
-		// (the true one measured about the true limb's own axis, so a
-		// limb that is only bent differently keeps its bend).
-		auto across = [](const Vec3 &r, const Vec3 &m, const Vec3 &ax) {
-			Vec3 d = m - r;
-			return d - glm::dot(d, ax) * ax;
+		// Turning the solved middle joint about the solved axis keeps its
+		// bone lengths; its distance to the true middle joint is least at
+		// the angle where both lie on the same side of the axis (their
+		// parts across it, from the solved root, point the same way).
+		auto across = [&](const Vec3 &p) {
+			Vec3 d = p - root;
+			return d - glm::dot(d, axis) * axis;
 		};
-		const double trueReach = glm::length(truth[limb[2]] - truth[limb[0]]);
-		if (trueReach < 1e-9)
-			continue;
-		const Vec3 trueAxis = (truth[limb[2]] - truth[limb[0]]) / trueReach;
-		Vec3 have = across(root, solved[limb[1]], axis);
-		Vec3 want = across(truth[limb[0]], truth[limb[1]], trueAxis);
-		want -= glm::dot(want, axis) * axis; // onto the solved axis's plane
+		Vec3 have = across(solved[limb[1]]), want = across(truth[limb[1]]);
 		if (glm::length(have) < 1e-9 || glm::length(want) < 1e-9)
-			continue; // straight limb: no swivel to take
+			continue; // on the axis: no swivel to take
 		have = glm::normalize(have);
 		want = glm::normalize(want);
 		const double angle = std::atan2(glm::dot(glm::cross(have, want), axis), glm::dot(have, want));

@@ -24,10 +24,12 @@ struct ErrorStats {
 ErrorStats originErrors(const std::vector<Origins> &truth, const std::vector<Origins> &solved);
 
 // The solved origins with each elbow and knee turned about its limb's
-// solved axis (shoulder to wrist, hip to ankle) to the side where the truth
-// has it: the swivel, which no booth13 marker observes, taken from the
-// truth while everything else stays as solved. Evaluating these bounds what
-// any swivel rule could achieve with the rest of the solve unchanged.
+// solved axis (shoulder to wrist, hip to ankle) to the swivel angle nearest
+// the true elbow or knee: the swivel, which no booth13 marker observes,
+// made right while everything else stays as solved. The error of these is
+// the least a better swivel rule could give at the elbows and knees with
+// the rest of the solve unchanged (in the solver the swivel also moves the
+// estimated ankle and wrist a little; that part is not counted).
 Origins withTrueSwivel(const Origins &truth, const Origins &solved);
 
 } // namespace doppel::solve

@@ -89,7 +89,7 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //    (markers), 13 cm (skeleton); its stature comes from the trunk length.
 //    Its markers-only median (2.79 cm) is the one closest to the bar. Given
 //    the true elbow and knee swivels, which no booth13 marker observes, the
-//    p95 would be 7.16 cm (markers) and 6.41 cm (own skeleton): the rest is
+//    p95 would be 7.10 cm (markers) and 6.35 cm (own skeleton): the rest is
 //    mostly the right ankle, behind the single marker of a foot lying on its
 //    side, placed 5.5 cm off (median) by the level-foot rule.
 struct Clip {
@@ -105,8 +105,8 @@ const Clip kClips[] = {
 void check(bool knownSkeleton)
 {
 	// The last column: the no-noise p95 with each elbow and knee turned to
-	// the truth's side (solve::withTrueSwivel), what the solve would reach
-	// if it knew the swivel, which no booth13 marker observes.
+	// the swivel angle nearest the truth (solve::withTrueSwivel): what a
+	// perfect swivel rule would give there; no booth13 marker observes it.
 	std::printf("%-8s %-8s | no noise: median   p95 | 2 mm + 5%% dropouts: median   p95 | true swivel p95\n",
 		    "clip", knownSkeleton ? "skeleton" : "markers");
 	for (const Clip &c : kClips) {

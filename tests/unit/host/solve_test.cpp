@@ -168,6 +168,20 @@ TEST(Evaluation, TrueSwivelTurnsOnlyTheMiddleJointsBack)
 	// Turning keeps the solved bone lengths.
 	EXPECT_NEAR(glm::length(fixed[model::kLShin] - fixed[model::kLThigh]),
 		    glm::length(solved[model::kLShin] - solved[model::kLThigh]), 1e-12);
+	// With a solved limb that differs in more than the swivel (here: the
+	// knee 4 cm off its true place and turned), the turned knee is the
+	// nearest to the true one of all turns about the solved axis.
+	solved = truth;
+	solved[model::kLShin] += Vec3(0.03, 0.0, 0.025);
+	turn(model::kLThigh, model::kLShin, model::kLFoot, 1.9);
+	fixed = solve::withTrueSwivel(truth, solved);
+	const double best = glm::length(fixed[model::kLShin] - truth[model::kLShin]);
+	const Vec3 hip = solved[model::kLThigh];
+	const Vec3 axis = glm::normalize(solved[model::kLFoot] - hip);
+	for (int k = 0; k < 360; ++k) {
+		Vec3 knee = hip + glm::angleAxis(k * M_PI / 180.0, axis) * (solved[model::kLShin] - hip);
+		EXPECT_GE(glm::length(knee - truth[model::kLShin]), best - 1e-12) << k << " deg";
+	}
 }
 
 TEST(RigidFit, RecoversRandomTransforms)

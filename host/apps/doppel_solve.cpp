@@ -21,6 +21,21 @@ using namespace doppel;
 
 namespace {
 
+// One frame time for the BVH (a fixed rate): the median step between the
+// solved frames' times, so that a pause or a repeated time in the input
+// does not stretch or squash the whole take; 1/120 s if none is positive.
+double bvhFrameTime(const std::vector<double> &times)
+{
+	std::vector<double> steps;
+	for (size_t i = 1; i < times.size(); ++i)
+		if (times[i] - times[i - 1] > 0.0)
+			steps.push_back(times[i] - times[i - 1]);
+	if (steps.empty())
+		return 1.0 / 120.0;
+	std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+	return std::clamp(steps[steps.size() / 2], 1e-4, 10.0);
+}
+
 const char *kHelp =
 	"usage: doppel-solve [--markerset FILE] --in markers.jsonl --out posture.jsonl [options]\n"
 	"Solve full-body postures from marker frames (marker JSONL, DESIGN.md).\n"
@@ -232,16 +247,13 @@ int main(int argc, char **argv)
 				write(frames[i], results[i]);
 		}
 		if (!out->flush())
-			throw io::InputError(outPath + ": write error");
+			throw io::InputError((outPath == "-" ? std::string("standard output") : outPath) + ": write error");
 		if (args.has("--bvh-out")) {
 			std::string p = args.str("--bvh-out", "");
 			std::ofstream b(p);
 			if (!b)
 				throw io::InputError(p + ": cannot create file");
-			double dt = frameTimes.size() > 1 ? (frameTimes.back() - frameTimes.front()) /
-								    static_cast<double>(frameTimes.size() - 1)
-							  : 1.0 / 120.0;
-			io::writeBvh(b, pm.skeleton, solved, dt > 0.0 ? dt : 1.0 / 120.0);
+			io::writeBvh(b, pm.skeleton, solved, bvhFrameTime(frameTimes));
 			if (!b.flush())
 				throw io::InputError(p + ": write error");
 		}

@@ -69,6 +69,13 @@ check "true swivel p95 <= p95" awk '/p95/ { v = $0; sub(/.*p95 /, "", v); sub(/ 
 	END { exit !(NR == 2 && p[2] <= p[1]) }' "$tmp/swivel.txt"
 check "exported BVH re-imports" "$bin/doppel-fake" --bvh "$tmp/s.bvh" --jointmap tests/fixtures/host/doppel_jointmap.json --out /dev/null
 check "exported BVH has 20 joints" sh -c "test \$(grep -c -E '^[[:space:]]*(ROOT|JOINT) ' '$tmp/s.bvh') = 20"
+check "exported BVH at 120 fps" grep -q "Frame Time: 0.00833" "$tmp/s.bvh"
+# A 15-minute pause in the take does not stretch the BVH's frame time.
+awk 'NR > 300 { match($0, /"t":[0-9.]+/); t = substr($0, RSTART + 4, RLENGTH - 4) + 900
+	sub(/"t":[0-9.]+/, sprintf("\"t\":%.6f", t)) } { print }' "$tmp/m.jsonl" >"$tmp/pause.jsonl"
+check "solve a take with a pause" "$bin/doppel-solve" --quiet --in "$tmp/pause.jsonl" --out /dev/null --bvh-out "$tmp/pause.bvh"
+check "paused take's BVH at 120 fps" grep -q "Frame Time: 0.00833" "$tmp/pause.bvh"
+check_error "solve to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-solve' --quiet --in '$tmp/m.jsonl' >/dev/full"
 # --replay sends recorded marker frames as they are: the replayed file
 # solves to the same figures as the original.
 check "replay 16_47" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --out "$tmp/r.jsonl"

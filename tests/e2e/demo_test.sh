@@ -16,12 +16,16 @@ want() { # legend, extended regex the log must match
 	if grep -Eq -- "$2" "$tmp/log"; then echo "ok   $1"; else echo "FAIL $1: no line matches '$2'"; fail=1; fi
 }
 want "box reconstructs and labels" "box: 900 camera images -> 300 marker frames, [0-9]+ markers reconstructed, [0-9]+ labelled"
-want "booth stream, no bad or rejected datagrams" "received [0-9]+ frames, [0-9]+ lost, [0-9]+ late, 0 duplicates, 0 bad, 0 rejected"
-# All 300 frames arrive (loopback; 1 % slack for a starved CI machine).
-if awk '/received [0-9]+ frames/ { n = $0; sub(/.*received /, "", n); sub(/ frames.*/, "", n); if (!seen++) first = n + 0 }
-	END { exit !(first >= 297) }' "$tmp/log"; then echo "ok   booth stream complete"; else echo "FAIL booth stream incomplete"; fail=1; fi
-want "walk stream received" "received 4[0-9][0-9] frames, [0-9]+ lost"
-want "calibrated twice" "calibration: .* stature"
+# The two streams' receiver lines, in order: the booth's (all 300 frames,
+# 1 % slack for a starved CI machine) and the walk's (1 % loss asked for).
+grep 'received [0-9]* frames' "$tmp/log" >"$tmp/received"
+if [ "$(wc -l <"$tmp/received")" = 2 ]; then echo "ok   two streams received"; else echo "FAIL want two receiver lines"; fail=1; fi
+if sed -n 1p "$tmp/received" | grep -Eq "0 duplicates, 0 bad, 0 rejected" &&
+	sed -n 1p "$tmp/received" | awk '{ n = $0; sub(/.*received /, "", n); sub(/ frames.*/, "", n); exit !(n + 0 >= 297) }'; then
+	echo "ok   booth stream complete"; else echo "FAIL booth stream incomplete or with bad datagrams"; fail=1; fi
+if sed -n 2p "$tmp/received" | grep -Eq "received 4[0-9][0-9] frames, [0-9]+ lost, [0-9]+ late, 0 duplicates, 0 bad, 0 rejected"; then
+	echo "ok   walk stream received"; else echo "FAIL walk stream"; fail=1; fi
+if [ "$(grep -c 'host: calibration: .* stature' "$tmp/log")" = 2 ]; then echo "ok   calibrated twice"; else echo "FAIL want two calibrations"; fail=1; fi
 # The walk's accuracy: median <= 3 cm, p95 <= 6 cm (noisy, lossy stream).
 if awk '/accuracy against the clip/ { m = $0; sub(/.*median /, "", m); sub(/ cm.*/, "", m)
 	p = $0; sub(/.*p95 /, "", p); sub(/ cm.*/, "", p); found = 1; ok = (m + 0 <= 3 && p + 0 <= 6) }

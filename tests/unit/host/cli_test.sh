@@ -45,6 +45,7 @@ check "body shape matches the shipped one" sh -c "tail -n +2 '$tmp/shape.inc' | 
 mkdir "$tmp/noskel"
 check_error "body shape, empty folder" 1 "no .bvh files" "$bin/doppel-body-shape" --dir "$tmp/noskel"
 check_error "body shape, unwritable --inc" 1 "cannot write" "$bin/doppel-body-shape" --inc "$tmp/none/x.inc"
+check_error "body shape, --inc on a full disk" 1 "/dev/full: cannot write" "$bin/doppel-body-shape" --inc /dev/full
 printf 'HIERARCHY\nROOT Hips\n{\n' >"$tmp/noskel/bad.bvh"
 check_error "body shape, malformed skeleton" 1 "bad.bvh" "$bin/doppel-body-shape" --dir "$tmp/noskel"
 

@@ -19,7 +19,7 @@ doppel_add_library(solve
   LIBS doppel::model)
 
 doppel_add_library(io
-  SOURCES src/io/json_util.cpp src/io/bvh.cpp src/io/joint_map.cpp src/io/marker_set_file.cpp
+  SOURCES src/io/input_error.cpp src/io/json_util.cpp src/io/bvh.cpp src/io/joint_map.cpp src/io/marker_set_file.cpp
           src/io/marker_jsonl.cpp src/io/posture_jsonl.cpp src/io/receiver.cpp src/io/udp_sender.cpp
           src/io/body_shapes.cpp
   PUBLIC_INCLUDE ${HOST_SRC}

@@ -26,10 +26,11 @@ const char *kHelp =
 
 std::vector<io::PostureRecord> load(const std::string &path)
 {
-	std::ifstream in(path);
-	if (!in)
-		throw io::InputError(path + ": cannot open file");
-	return io::readPostureJsonl(in, path);
+	std::ifstream in = io::openInputFile(path);
+	std::vector<io::PostureRecord> records = io::readPostureJsonl(in, path);
+	if (records.empty())
+		throw io::InputError(path + ": no posture lines");
+	return records;
 }
 
 } // namespace
@@ -64,7 +65,8 @@ int main(int argc, char **argv)
 			b.push_back(it->second->origins);
 		}
 		if (a.empty())
-			throw io::InputError("no frame numbers in common between --truth and --solved");
+			throw io::InputError(args.str("--truth", "") + " and " + args.str("--solved", "") +
+					     ": no frame numbers in common");
 		solve::ErrorStats st = solve::originErrors(a, b);
 		std::printf("doppel-eval: %zu frames, %s\n", a.size(), st.summary().c_str());
 		if (args.has("--per-segment"))

@@ -171,9 +171,7 @@ int main(int argc, char **argv)
 		double dt;
 		if (args.has("--replay")) {
 			const std::string path = args.str("--replay", "");
-			std::ifstream in(path);
-			if (!in)
-				throw io::InputError(path + ": cannot open file");
+			std::ifstream in = io::openInputFile(path);
 			recorded = io::readMarkerJsonl(in, set, path);
 			if (recorded.empty())
 				throw io::InputError(path + ": no marker frames");

@@ -228,9 +228,7 @@ int main(int argc, char **argv)
 			if (inPath == "-") {
 				frames = io::readMarkerJsonl(std::cin, set, "<stdin>");
 			} else {
-				std::ifstream in(inPath);
-				if (!in)
-					throw io::InputError(inPath + ": cannot open file");
+				std::ifstream in = io::openInputFile(inPath);
 				frames = io::readMarkerJsonl(in, set, inPath);
 			}
 			if (frames.empty())

@@ -272,13 +272,10 @@ BvhClip parseBvh(const std::string &text, const std::string &source)
 
 BvhClip loadBvh(const std::string &path)
 {
-	std::ifstream in(path, std::ios::binary);
-	if (!in)
-		throw InputError(path + ": cannot open file");
+	std::ifstream in = openInputFile(path, std::ios::binary);
 	std::ostringstream ss;
 	ss << in.rdbuf();
-	if (in.bad())
-		throw InputError(path + ": read error");
+	checkRead(in, path);
 	return parseBvh(ss.str(), path);
 }
 

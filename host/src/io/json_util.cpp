@@ -13,6 +13,9 @@ void fail(const std::string &source, const std::string &field, const std::string
 
 json parse(const std::string &text, const std::string &source)
 {
+	// The parser would stop at a NUL and ignore the rest of the text.
+	if (size_t nul = text.find('\0'); nul != std::string::npos)
+		fail(source, "JSON", "NUL byte at byte " + std::to_string(nul));
 	try {
 		return json::parse(text);
 	} catch (const json::parse_error &e) {
@@ -27,11 +30,10 @@ json parse(const std::string &text, const std::string &source)
 
 std::string readFile(const std::string &path)
 {
-	std::ifstream in(path, std::ios::binary);
-	if (!in)
-		throw InputError(path + ": cannot open file");
+	std::ifstream in = openInputFile(path, std::ios::binary);
 	std::ostringstream ss;
 	ss << in.rdbuf();
+	checkRead(in, path);
 	return ss.str();
 }
 

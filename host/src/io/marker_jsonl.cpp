@@ -174,6 +174,7 @@ std::vector<MarkerFrame> readMarkerJsonl(std::istream &in, const MarkerSet &set,
 			continue;
 		frames.push_back(parseMarkerLine(line, set, source + ":" + std::to_string(n)));
 	}
+	checkRead(in, source);
 	return frames;
 }
 

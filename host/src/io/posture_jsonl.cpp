@@ -90,6 +90,8 @@ std::string formatPostureLine(const PostureRecord &r)
 PostureRecord parsePostureLine(const std::string &line, const std::string &where)
 {
 	json j = parse(line, where);
+	if (!j.is_object())
+		fail(where, "JSON", "expected an object per line");
 	PostureRecord r;
 	const json &fr = member(j, "frame", where, "");
 	if (!fr.is_number_integer())
@@ -131,6 +133,7 @@ std::vector<PostureRecord> readPostureJsonl(std::istream &in, const std::string 
 			continue;
 		out.push_back(parsePostureLine(line, source + ":" + std::to_string(n)));
 	}
+	checkRead(in, source);
 	return out;
 }
 

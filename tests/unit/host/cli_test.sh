@@ -38,6 +38,14 @@ check_error "malformed JSONL" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-solv
 printf '{"format":"doppel-markerset","version":1,"name":"x","clusters":[],"markers":[{"label":"a","wire_id":300}]}\n' >"$tmp/ms.json"
 check_error "malformed marker set" 1 "markers\[0\].wire_id: value 300 out of range" "$bin/doppel-solve" --markerset "$tmp/ms.json" --in tests/fixtures/host/bad_markers.jsonl
 check_error "bad listen address" 1 "--listen" "$bin/doppel-solve" --listen nowhere
+check_error "a directory as input" 1 "$tmp: is a directory" "$bin/doppel-solve" --in "$tmp" --out "$tmp/x"
+check_error "a directory as BVH" 1 "$tmp: is a directory" "$bin/doppel-fake" --bvh "$tmp"
+printf '{"frame":0,"t":0,"markers":[]}\000garbage\n' >"$tmp/nul.jsonl"
+check_error "NUL byte in a line" 1 "nul.jsonl:1: JSON: NUL byte at byte 30" "$bin/doppel-solve" --in "$tmp/nul.jsonl" --out "$tmp/x"
+printf '[1,2]\n' >"$tmp/array.jsonl"
+: >"$tmp/empty.jsonl"
+check_error "posture line not an object" 1 "array.jsonl:1: JSON: expected an object" "$bin/doppel-eval" --truth "$tmp/array.jsonl" --solved "$tmp/array.jsonl"
+check_error "empty truth" 1 "empty.jsonl: no posture lines" "$bin/doppel-eval" --truth "$tmp/empty.jsonl" --solved "$tmp/array.jsonl"
 # doppel-body-shape regenerates the shipped CMU mean body shape exactly.
 check "body shape --inc" "$bin/doppel-body-shape" --inc "$tmp/shape.inc"
 tail -n +2 host/src/model/cmu_mean_body_shape.inc >"$tmp/shipped.inc"

@@ -59,7 +59,8 @@ const char *kHelp =
 	"                       without data\n"
 	"  --allow LIST         comma-separated sources to accept (A.B.C.D or A.B.C.D:PORT;\n"
 	"                       default 127.0.0.1)\n"
-	"  --idle-ms N          end of stream after N ms without datagrams (default 1000)\n"
+	"  --idle-ms N          end of stream after N ms without datagrams (default 1000;\n"
+	"                       before the first datagram it waits 10 times as long)\n"
 	"  --quiet              no calibration or receiver summary on stderr\n";
 
 // Receive marker frames over UDP until the stream goes idle, handing each

@@ -1,5 +1,8 @@
 #include "io/json_util.hpp"
 
+#include <cstdio>
+#include <istream>
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -26,6 +29,35 @@ json parse(const std::string &text, const std::string &source)
 	} catch (const json::exception &e) {
 		fail(source, "JSON", e.what());
 	}
+}
+
+json parseObjectLine(const std::string &line, const std::string &where)
+{
+	json j = parse(line, where);
+	if (!j.is_object())
+		fail(where, "JSON", "expected an object per line");
+	return j;
+}
+
+void forEachLine(std::istream &in, const std::string &source,
+		 const std::function<void(const std::string &line, const std::string &where)> &parseLine)
+{
+	std::string line;
+	int n = 0;
+	while (std::getline(in, line)) {
+		++n;
+		if (line.find_first_not_of(" \t\r") == std::string::npos)
+			continue;
+		parseLine(line, source + ":" + std::to_string(n));
+	}
+	checkRead(in, source);
+}
+
+std::string shortNumber(double v)
+{
+	char buf[32];
+	std::snprintf(buf, sizeof buf, "%g", v);
+	return buf;
 }
 
 std::string readFile(const std::string &path)

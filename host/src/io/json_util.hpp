@@ -2,6 +2,8 @@
 // parser reports "SOURCE: FIELD: PROBLEM" instead of a library exception.
 #pragma once
 
+#include <functional>
+#include <iosfwd>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -15,6 +17,17 @@ using nlohmann::json;
 // Parse JSON text; throws InputError "SOURCE: JSON: <problem>".
 json parse(const std::string &text, const std::string &source);
 std::string readFile(const std::string &path);
+
+// JSON Lines: parse one line that must hold an object; "WHERE: JSON: ..."
+// otherwise.
+json parseObjectLine(const std::string &line, const std::string &where);
+// Calls @parseLine(line, "SOURCE:LINE") for every non-blank line of @in, then
+// throws InputError "SOURCE: read error" if the stream failed below it.
+void forEachLine(std::istream &in, const std::string &source,
+		 const std::function<void(const std::string &line, const std::string &where)> &parseLine);
+
+// A number for a message: "%g", short even when it is huge.
+std::string shortNumber(double v);
 
 [[noreturn]] void fail(const std::string &source, const std::string &field, const std::string &problem);
 

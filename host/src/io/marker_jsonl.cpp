@@ -12,18 +12,23 @@ using namespace json_util;
 using solve::MarkerFrame;
 using solve::MarkerSet;
 
+namespace {
+// Ranges the reader accepts and the writer keeps to.
+constexpr double kMaxTime = 1e9;           // |t|, seconds
+constexpr double kMaxCoordinate = 100.0;   // |p| per axis, metres
+constexpr double kMaxResidualMm = 1e6;     // res_mm, err_mm
+} // namespace
+
 solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set,
 				   const std::string &where)
 {
-	json j = parse(line, where);
-	if (!j.is_object())
-		fail(where, "JSON", "expected an object per line");
+	json j = parseObjectLine(line, where);
 	MarkerFrame f;
 	const json &fr = member(j, "frame", where, "");
 	if (!fr.is_number_integer())
 		fail(where, "frame", "expected an integer");
 	f.frame = static_cast<int64_t>(number(fr, where, "frame", 0, 9.0e15));
-	f.t = number(member(j, "t", where, ""), where, "t", -1e9, 1e9);
+	f.t = number(member(j, "t", where, ""), where, "t", -kMaxTime, kMaxTime);
 	const json &mk = member(j, "markers", where, "");
 	if (!mk.is_array())
 		fail(where, "markers", "expected an array");
@@ -42,11 +47,11 @@ solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set
 				fail(where, fld + ".label", "'" + l + "' is not in marker set " + set.name);
 			m.marker = *idx;
 		}
-		m.position = vec3(member(e, "p", where, fld), where, fld + ".p", 100.0);
+		m.position = vec3(member(e, "p", where, fld), where, fld + ".p", kMaxCoordinate);
 		if (const json *c = optionalMember(e, "cams"))
 			m.cameras = static_cast<int>(number(*c, where, fld + ".cams", 0, 255));
 		if (const json *r = optionalMember(e, "res_mm"))
-			m.residualMm = number(*r, where, fld + ".res_mm", 0, 1e6);
+			m.residualMm = number(*r, where, fld + ".res_mm", 0, kMaxResidualMm);
 		f.markers.push_back(m);
 	}
 	if (const json *sg = optionalMember(j, "segments")) {
@@ -63,7 +68,7 @@ solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set
 			if (!ci)
 				fail(where, fld + ".label", "'" + l + "' is not a cluster of marker set " + set.name);
 			s.cluster = *ci;
-			s.position = vec3(member(e, "p", where, fld), where, fld + ".p", 100.0);
+			s.position = vec3(member(e, "p", where, fld), where, fld + ".p", kMaxCoordinate);
 			const json &q = member(e, "q", where, fld);
 			if (!q.is_array() || q.size() != 4)
 				fail(where, fld + ".q", "expected [x, y, z, w]");
@@ -75,7 +80,7 @@ solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set
 				fail(where, fld + ".q", "not a unit quaternion (norm " + std::to_string(n) + ")");
 			s.rotation = glm::normalize(model::Quat(v[3], v[0], v[1], v[2]));
 			if (const json *er = optionalMember(e, "err_mm"))
-				s.errorMm = number(*er, where, fld + ".err_mm", 0, 1e6);
+				s.errorMm = number(*er, where, fld + ".err_mm", 0, kMaxResidualMm);
 			f.segments.push_back(s);
 		}
 	}
@@ -83,13 +88,6 @@ solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set
 }
 
 namespace {
-
-std::string shortNumber(double v)
-{
-	char buf[32];
-	std::snprintf(buf, sizeof buf, "%g", v);
-	return buf;
-}
 
 // What the writer refuses, so that it never writes a line the reader (or
 // any JSON parser: nan, inf) would reject: the reader's own ranges.
@@ -100,25 +98,25 @@ void checkWritable(const MarkerFrame &f, const MarkerSet &set)
 				 shortNumber(v) + " not writable (not finite or out of range)");
 	};
 	auto within = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
-	if (!within(f.t, -1e9, 1e9))
+	if (!within(f.t, -kMaxTime, kMaxTime))
 		bad("t", f.t);
 	for (const auto &m : f.markers) {
 		const std::string at = m.marker >= 0 ? set.markers[m.marker].label : "unlabelled " + std::to_string(m.trackId);
 		for (int k = 0; k < 3; ++k)
-			if (!within(m.position[k], -100.0, 100.0))
+			if (!within(m.position[k], -kMaxCoordinate, kMaxCoordinate))
 				bad("marker " + at + ".p", m.position[k]);
-		if (!within(m.residualMm, 0.0, 1e6))
+		if (!within(m.residualMm, 0.0, kMaxResidualMm))
 			bad("marker " + at + ".res_mm", m.residualMm);
 	}
 	for (const auto &sg : f.segments) {
 		const std::string at = "segment " + set.clusters[sg.cluster].name;
 		for (int k = 0; k < 3; ++k)
-			if (!within(sg.position[k], -100.0, 100.0))
+			if (!within(sg.position[k], -kMaxCoordinate, kMaxCoordinate))
 				bad(at + ".p", sg.position[k]);
 		for (int k = 0; k < 4; ++k)
 			if (!within(sg.rotation[k], -1.0 - 1e-9, 1.0 + 1e-9))
 				bad(at + ".q", sg.rotation[k]);
-		if (!within(sg.errorMm, 0.0, 1e6))
+		if (!within(sg.errorMm, 0.0, kMaxResidualMm))
 			bad(at + ".err_mm", sg.errorMm);
 	}
 }
@@ -166,15 +164,9 @@ std::string formatMarkerLine(const MarkerFrame &f, const MarkerSet &set)
 std::vector<MarkerFrame> readMarkerJsonl(std::istream &in, const MarkerSet &set, const std::string &source)
 {
 	std::vector<MarkerFrame> frames;
-	std::string line;
-	int n = 0;
-	while (std::getline(in, line)) {
-		++n;
-		if (line.find_first_not_of(" \t\r") == std::string::npos)
-			continue;
-		frames.push_back(parseMarkerLine(line, set, source + ":" + std::to_string(n)));
-	}
-	checkRead(in, source);
+	forEachLine(in, source, [&](const std::string &line, const std::string &where) {
+		frames.push_back(parseMarkerLine(line, set, where));
+	});
 	return frames;
 }
 

@@ -13,12 +13,10 @@ using model::kSegmentCount;
 
 namespace {
 
-std::string shortNumber(double v)
-{
-	char buf[32];
-	std::snprintf(buf, sizeof buf, "%g", v);
-	return buf;
-}
+// Ranges the reader accepts and the writer keeps to.
+constexpr double kMaxTime = 1e9;       // |t|, seconds
+constexpr double kMaxPosition = 1e4;   // origins and root.p, metres per axis
+constexpr double kMaxRotation = 1e3;   // root.q and joints, radians per axis
 
 // Refuses what the reader would reject (or no JSON parser reads: nan, inf),
 // so a line is never written that cannot be read back.
@@ -38,7 +36,7 @@ void appendVec(std::string &out, const model::Vec3 &v, double limit, int64_t fra
 
 std::string formatPostureLine(const PostureRecord &r)
 {
-	if (!(std::isfinite(r.t) && std::abs(r.t) <= 1e9))
+	if (!(std::isfinite(r.t) && std::abs(r.t) <= kMaxTime))
 		throw InputError("posture frame " + std::to_string(r.frame) + ": t: value " + shortNumber(r.t) +
 				 " not writable (not finite or beyond 1e9)");
 	std::string out;
@@ -53,12 +51,12 @@ std::string formatPostureLine(const PostureRecord &r)
 		out += '"';
 		out += model::segmentName(s);
 		out += "\":";
-		appendVec(out, r.origins[s], 1e4, r.frame, "origins." + std::string(model::segmentName(s)));
+		appendVec(out, r.origins[s], kMaxPosition, r.frame, "origins." + std::string(model::segmentName(s)));
 	}
 	out += "},\"root\":{\"p\":";
-	appendVec(out, r.posture.rootPosition, 1e4, r.frame, "root.p");
+	appendVec(out, r.posture.rootPosition, kMaxPosition, r.frame, "root.p");
 	out += ",\"q\":";
-	appendVec(out, r.posture.rootRotation, 1e3, r.frame, "root.q");
+	appendVec(out, r.posture.rootRotation, kMaxRotation, r.frame, "root.q");
 	out += "},\"joints\":{";
 	for (int s = 1; s < kSegmentCount; ++s) {
 		if (s > 1)
@@ -66,7 +64,7 @@ std::string formatPostureLine(const PostureRecord &r)
 		out += '"';
 		out += model::segmentName(s);
 		out += "\":";
-		appendVec(out, r.posture.joints[s - 1], 1e3, r.frame, "joints." + std::string(model::segmentName(s)));
+		appendVec(out, r.posture.joints[s - 1], kMaxRotation, r.frame, "joints." + std::string(model::segmentName(s)));
 	}
 	out += '}';
 	if (r.confidence) {
@@ -78,7 +76,7 @@ std::string formatPostureLine(const PostureRecord &r)
 						 std::string(model::segmentName(s)) + ": value " + shortNumber(c) +
 						 " not writable (not in 0..1)");
 			std::snprintf(buf, sizeof buf, "%s\"%s\":%.3f", s ? "," : "",
-				      std::string(model::segmentName(s)).c_str(), (*r.confidence)[s]);
+				      std::string(model::segmentName(s)).c_str(), c);
 			out += buf;
 		}
 		out += '}';
@@ -89,26 +87,24 @@ std::string formatPostureLine(const PostureRecord &r)
 
 PostureRecord parsePostureLine(const std::string &line, const std::string &where)
 {
-	json j = parse(line, where);
-	if (!j.is_object())
-		fail(where, "JSON", "expected an object per line");
+	json j = parseObjectLine(line, where);
 	PostureRecord r;
 	const json &fr = member(j, "frame", where, "");
 	if (!fr.is_number_integer())
 		fail(where, "frame", "expected an integer");
 	r.frame = static_cast<int64_t>(number(fr, where, "frame", 0, 9.0e15));
-	r.t = number(member(j, "t", where, ""), where, "t", -1e9, 1e9);
+	r.t = number(member(j, "t", where, ""), where, "t", -kMaxTime, kMaxTime);
 	const json &o = member(j, "origins", where, "");
 	const json &joints = member(j, "joints", where, "");
 	const json &root = member(j, "root", where, "");
-	r.posture.rootPosition = vec3(member(root, "p", where, "root"), where, "root.p", 1e4);
-	r.posture.rootRotation = vec3(member(root, "q", where, "root"), where, "root.q", 1e3);
+	r.posture.rootPosition = vec3(member(root, "p", where, "root"), where, "root.p", kMaxPosition);
+	r.posture.rootRotation = vec3(member(root, "q", where, "root"), where, "root.q", kMaxRotation);
 	for (int s = 0; s < kSegmentCount; ++s) {
 		std::string name(model::segmentName(s));
-		r.origins[s] = vec3(member(o, name.c_str(), where, "origins"), where, "origins." + name, 1e4);
+		r.origins[s] = vec3(member(o, name.c_str(), where, "origins"), where, "origins." + name, kMaxPosition);
 		if (s > 0)
 			r.posture.joints[s - 1] = vec3(member(joints, name.c_str(), where, "joints"), where,
-						       "joints." + name, 1e3);
+						       "joints." + name, kMaxRotation);
 	}
 	if (const json *c = optionalMember(j, "confidence")) {
 		std::array<double, kSegmentCount> conf{};
@@ -125,15 +121,9 @@ PostureRecord parsePostureLine(const std::string &line, const std::string &where
 std::vector<PostureRecord> readPostureJsonl(std::istream &in, const std::string &source)
 {
 	std::vector<PostureRecord> out;
-	std::string line;
-	int n = 0;
-	while (std::getline(in, line)) {
-		++n;
-		if (line.find_first_not_of(" \t\r") == std::string::npos)
-			continue;
-		out.push_back(parsePostureLine(line, source + ":" + std::to_string(n)));
-	}
-	checkRead(in, source);
+	forEachLine(in, source, [&](const std::string &line, const std::string &where) {
+		out.push_back(parsePostureLine(line, where));
+	});
 	return out;
 }
 

@@ -20,6 +20,7 @@
 #include "doppel/wire.hpp"
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
+#include "io/output_file.hpp"
 #include "io/receiver.hpp"
 #include "io/udp_sender.hpp"
 #include "io/bvh.hpp"
@@ -70,16 +71,6 @@ const char *kHelp =
 	"  --jitter-ms J       extra random send delay, 0..J ms (reorders; default 0)\n"
 	"  --packet-loss P     probability a datagram is not sent (default 0)\n"
 	"  --box-id N          header box id (default 1)\n";
-
-std::ostream *openOut(const std::string &path, std::unique_ptr<std::ofstream> &owner)
-{
-	if (path == "-")
-		return &std::cout;
-	owner = std::make_unique<std::ofstream>(path);
-	if (!*owner)
-		throw io::InputError(path + ": cannot create file");
-	return owner.get();
-}
 
 } // namespace
 
@@ -176,7 +167,8 @@ int main(int argc, char **argv)
 			if (recorded.empty())
 				throw io::InputError(path + ": no marker frames");
 			// What the wire and a paced replay can carry: 32-bit frame
-			// numbers, time that does not go back or stall the sender.
+			// numbers, time that does not stall the sender (the reader
+			// already refuses time that stands still or goes back).
 			for (size_t i = 0; i < recorded.size(); ++i) {
 				const std::string at = path + ": frame " + std::to_string(recorded[i].frame);
 				if (recorded[i].frame > 0xffffffffLL)
@@ -184,8 +176,6 @@ int main(int argc, char **argv)
 				if (i == 0)
 					continue;
 				const double step = recorded[i].t - recorded[i - 1].t;
-				if (!(step >= 0.0))
-					throw io::InputError(at + ": t goes backwards");
 				if (step > kMaxReplayGap)
 					throw io::InputError(at + ": t jumps " + std::to_string(step) +
 							     " s after the previous frame (more than 10 s)");
@@ -214,11 +204,26 @@ int main(int argc, char **argv)
 			return clip ? clip->pose(i)
 				    : model::forwardKinematics(performer->skeleton(), performer->posture(i * dt));
 		};
-		std::unique_ptr<std::ofstream> outOwner, truthOwner;
+		{
+			std::string o = args.str("--out", ""), tr = args.str("--truth", ""), rp = args.str("--replay", "");
+			if (!o.empty() && o != "-" && (o == tr || io::sameFile(o, tr)))
+				throw io::InputError("--out and --truth name the same file " + o);
+			for (const std::string &f : {o, tr})
+				if (!rp.empty() && io::sameFile(rp, f))
+					throw io::InputError(f + ": the output would overwrite the input --replay " + rp);
+		}
+		// Outputs are written atomically: a failed run leaves old files as they were.
+		std::unique_ptr<io::OutputFile> outFile, truthFile;
 		std::ostream *out = nullptr;
-		if (args.str("--out", args.has("--udp") ? "" : "-") != "")
-			out = openOut(args.str("--out", "-"), outOwner);
-		std::ostream *truth = args.has("--truth") ? openOut(args.str("--truth", ""), truthOwner) : nullptr;
+		if (args.str("--out", args.has("--udp") ? "" : "-") != "") {
+			outFile = std::make_unique<io::OutputFile>(args.str("--out", "-"));
+			out = &outFile->stream();
+		}
+		std::ostream *truth = nullptr;
+		if (args.has("--truth")) {
+			truthFile = std::make_unique<io::OutputFile>(args.str("--truth", ""));
+			truth = &truthFile->stream();
+		}
 		std::unique_ptr<io::UdpSender> udp;
 		if (args.has("--udp"))
 			udp = std::make_unique<io::UdpSender>(args.str("--udp", ""));
@@ -305,10 +310,13 @@ int main(int argc, char **argv)
 				     std::strerror(lastSendError));
 			return 1;
 		}
-		for (auto [stream, option] : {std::pair{out, "--out"}, std::pair{truth, "--truth"}}) {
-			if (stream && !stream->flush()) {
-				std::fprintf(stderr, "doppel-fake: %s %s: write error\n", option,
-					     args.str(option, "-").c_str());
+		for (auto [file, option] : {std::pair{outFile.get(), "--out"}, std::pair{truthFile.get(), "--truth"}}) {
+			if (!file)
+				continue;
+			try {
+				file->commit();
+			} catch (const io::InputError &e) {
+				std::fprintf(stderr, "doppel-fake: %s %s\n", option, e.what());
 				return 1;
 			}
 		}

@@ -11,6 +11,7 @@
 #include "io/bvh.hpp"
 #include "io/input_error.hpp"
 #include "io/joint_map.hpp"
+#include "io/output_file.hpp"
 #include "io/receiver.hpp"
 #include "io/marker_jsonl.hpp"
 #include "io/marker_set_file.hpp"
@@ -74,6 +75,7 @@ void receiveFrames(const cli::Args &args, const solve::MarkerSet &set, double id
 	if (!ep || ep->port == 0)
 		throw io::InputError("--listen: '" + listen + "': expected A.B.C.D:PORT");
 	io::ReceiverOptions ro;
+	ro.knownLabels = io::wireLabels(set);
 	std::string allow = args.str("--allow", "127.0.0.1");
 	size_t start = 0;
 	while (start <= allow.size()) {
@@ -109,12 +111,20 @@ void receiveFrames(const cli::Args &args, const solve::MarkerSet &set, double id
 	io::ReceiverStats st = rx.core().stats();
 	if (!args.has("--quiet")) {
 		std::fprintf(stderr,
-			     "doppel-solve: received %llu frames, %llu lost, %llu late, %llu duplicates, %llu bad, "
-			     "%llu rejected; box-to-host latency p50 %.2f ms p99 %.2f ms\n",
+			     "doppel-solve: received %llu frames, %llu lost, %llu late, %llu duplicates, %llu bad, %llu rejected; "
+			     "%llu frames out of range or time, %llu from other boxes, %llu restarts "
+			     "(%llu datagrams of unconfirmed ones dropped), %llu unknown labels, "
+			     "%llu frames with a label twice, %llu overflow; box-to-host latency p50 %.2f ms p99 %.2f ms\n",
 			     static_cast<unsigned long long>(st.frames), static_cast<unsigned long long>(st.lost),
 			     static_cast<unsigned long long>(st.late), static_cast<unsigned long long>(st.duplicates),
 			     static_cast<unsigned long long>(st.badPackets),
-			     static_cast<unsigned long long>(st.rejectedSource), st.latencyP50Ms, st.latencyP99Ms);
+			     static_cast<unsigned long long>(st.rejectedSource), static_cast<unsigned long long>(st.badFrames),
+			     static_cast<unsigned long long>(st.otherBox),
+			     static_cast<unsigned long long>(st.restarts),
+			     static_cast<unsigned long long>(st.rejectedRestarts),
+			     static_cast<unsigned long long>(st.badLabels),
+			     static_cast<unsigned long long>(st.duplicateLabels),
+			     static_cast<unsigned long long>(st.overflow), st.latencyP50Ms, st.latencyP99Ms);
 		if (!st.lastError.empty())
 			std::fprintf(stderr, "doppel-solve: last receive error: %s\n", st.lastError.c_str());
 	}
@@ -154,15 +164,16 @@ int main(int argc, char **argv)
 			std::string p = args.str("--skeleton-bvh", "");
 			so.calibration.skeleton = io::MappedClip(io::loadBvh(p), map, p).skeleton();
 		}
-		std::unique_ptr<std::ofstream> owner;
-		std::ostream *out = &std::cout;
 		std::string outPath = args.str("--out", "-");
-		if (outPath != "-") {
-			owner = std::make_unique<std::ofstream>(outPath);
-			if (!*owner)
-				throw io::InputError(outPath + ": cannot create file");
-			out = owner.get();
-		}
+		std::string bvhPath = args.str("--bvh-out", "");
+		for (const std::string &o : {outPath, bvhPath})
+			if (!args.has("--listen") && io::sameFile(inPath, o))
+				throw io::InputError(o + ": the output would overwrite the input --in " + inPath);
+		if (!bvhPath.empty() && (bvhPath == outPath || io::sameFile(outPath, bvhPath)))
+			throw io::InputError(bvhPath + ": --bvh-out and --out name the same file");
+		// Written atomically: a failed run leaves an existing output as it was.
+		io::OutputFile outFile(outPath);
+		std::ostream *out = &outFile.stream();
 		std::vector<model::Posture> solved;
 		std::vector<double> frameTimes;
 		auto write = [&](const solve::MarkerFrame &f, const solve::SolveResult &r) {
@@ -245,17 +256,12 @@ int main(int argc, char **argv)
 			for (size_t i = 0; i < frames.size(); ++i)
 				write(frames[i], results[i]);
 		}
-		if (!out->flush())
-			throw io::InputError((outPath == "-" ? std::string("standard output") : outPath) + ": write error");
-		if (args.has("--bvh-out")) {
-			std::string p = args.str("--bvh-out", "");
-			std::ofstream b(p);
-			if (!b)
-				throw io::InputError(p + ": cannot create file");
-			io::writeBvh(b, pm.skeleton, solved, bvhFrameTime(frameTimes));
-			if (!b.flush())
-				throw io::InputError(p + ": write error");
+		if (!bvhPath.empty()) {
+			io::OutputFile b(bvhPath);
+			io::writeBvh(b.stream(), pm.skeleton, solved, bvhFrameTime(frameTimes));
+			b.commit();
 		}
+		outFile.commit();
 	} catch (const io::InputError &e) {
 		std::fprintf(stderr, "doppel-solve: %s\n", e.what());
 		return 1;

@@ -5,6 +5,7 @@
 #include <istream>
 
 #include "io/json_util.hpp"
+#include "solve/frame_limits.hpp"
 
 namespace doppel::io {
 
@@ -12,12 +13,10 @@ using namespace json_util;
 using solve::MarkerFrame;
 using solve::MarkerSet;
 
-namespace {
-// Ranges the reader accepts and the writer keeps to.
-constexpr double kMaxTime = 1e9;           // |t|, seconds
-constexpr double kMaxCoordinate = 100.0;   // |p| per axis, metres
-constexpr double kMaxResidualMm = 1e6;     // res_mm, err_mm
-} // namespace
+// Ranges the reader accepts and the writer keeps to: the shared ones.
+using solve::kMaxCoordinate;
+using solve::kMaxResidualMm;
+constexpr double kMaxTime = solve::kMaxFrameTime;
 
 solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set,
 				   const std::string &where)
@@ -84,6 +83,9 @@ solve::MarkerFrame parseMarkerLine(const std::string &line, const MarkerSet &set
 			f.segments.push_back(s);
 		}
 	}
+	int dup = solve::duplicateLabel(f);
+	if (dup >= 0)
+		fail(where, "markers", "label '" + set.markers[dup].label + "' used by two markers");
 	return f;
 }
 
@@ -97,7 +99,7 @@ void checkWritable(const MarkerFrame &f, const MarkerSet &set)
 		throw InputError("marker frame " + std::to_string(f.frame) + ": " + field + ": value " +
 				 shortNumber(v) + " not writable (not finite or out of range)");
 	};
-	auto within = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+	auto within = solve::withinRange;
 	if (!within(f.t, -kMaxTime, kMaxTime))
 		bad("t", f.t);
 	for (const auto &m : f.markers) {
@@ -165,7 +167,17 @@ std::vector<MarkerFrame> readMarkerJsonl(std::istream &in, const MarkerSet &set,
 {
 	std::vector<MarkerFrame> frames;
 	forEachLine(in, source, [&](const std::string &line, const std::string &where) {
-		frames.push_back(parseMarkerLine(line, set, where));
+		MarkerFrame f = parseMarkerLine(line, set, where);
+		if (!frames.empty()) {
+			const MarkerFrame &prev = frames.back();
+			if (f.frame <= prev.frame)
+				fail(where, "frame", std::to_string(f.frame) + " does not follow frame " +
+							     std::to_string(prev.frame) + " (repeated or out of order)");
+			if (f.t <= prev.t)
+				fail(where, "t", shortNumber(f.t) + " s is not after the previous frame's " +
+							 shortNumber(prev.t) + " s");
+		}
+		frames.push_back(std::move(f));
 	});
 	return frames;
 }

@@ -13,12 +13,33 @@
 
 #include "doppel/wire.hpp"
 #include "io/input_error.hpp"
+#include "io/json_util.hpp"
+#include "solve/frame_limits.hpp"
 
 namespace doppel::io {
 
+using json_util::shortNumber;
+
 namespace {
-constexpr int32_t kRestartGap = 1000; // sequence jump treated as a restart
+constexpr int32_t kRestartGap = 1000;      // sequence jump that may be a restart
+constexpr uint32_t kRestartMaxStep = 3;    // gap allowed between restart candidates
+constexpr size_t kReleasedMemory = 4096;   // released sequences remembered (duplicate vs late)
+constexpr uint64_t kNoSequence = UINT64_MAX;
+constexpr uint64_t kMaxTimeNs = static_cast<uint64_t>(solve::kMaxFrameTime * 1e9);
+// Exposure-time step a frame may take per sequence number (a box runs at
+// 1 fps or faster), and on top of it a pause of the stream.
+constexpr uint64_t kMaxPeriodNs = 1'000'000'000;
+constexpr uint64_t kMaxPauseNs = 60'000'000'000;
 } // namespace
+
+std::vector<int> wireLabels(const solve::MarkerSet &set)
+{
+	std::vector<int> ids;
+	for (const auto &m : set.markers)
+		if (m.wireId >= 0)
+			ids.push_back(m.wireId);
+	return ids;
+}
 
 std::optional<Endpoint> parseEndpoint(const std::string &s)
 {
@@ -57,6 +78,10 @@ ReceiverCore::ReceiverCore(ReceiverOptions options) : options_(std::move(options
 	options_.jitterFrames = std::max(0, options_.jitterFrames);
 	options_.offsetWindow = std::max(1, options_.offsetWindow);
 	options_.latencyWindow = std::max(1, options_.latencyWindow);
+	options_.restartConfirm = std::max(1, options_.restartConfirm);
+	options_.maxBuffered = std::max(1, options_.maxBuffered);
+	boxId_ = options_.boxId;
+	released_.assign(kReleasedMemory, kNoSequence);
 }
 
 bool ReceiverCore::allowed(const Endpoint &from) const
@@ -65,6 +90,59 @@ bool ReceiverCore::allowed(const Endpoint &from) const
 		if (e.address == from.address && (e.port == 0 || e.port == from.port))
 			return true;
 	return false;
+}
+
+std::string ReceiverCore::checkFrame(const doppel_marker_frame &f)
+{
+	using solve::kMaxCoordinate;
+	using solve::kMaxResidualMm;
+	using solve::withinRange;
+	if (f.t_exposure_ns > kMaxTimeNs)
+		return "t_exposure_ns " + std::to_string(f.t_exposure_ns) + " beyond the " +
+		       std::to_string(kMaxTimeNs) + " ns the readers accept";
+	auto position = [&](const float *p, const std::string &what) -> std::string {
+		for (int k = 0; k < 3; ++k)
+			if (!withinRange(p[k], -kMaxCoordinate, kMaxCoordinate))
+				return what + ".p[" + std::to_string(k) + "] " + shortNumber(p[k]) +
+				       " outside +-" + shortNumber(kMaxCoordinate) + " m";
+		return "";
+	};
+	int nm = std::min<int>(f.marker_count, DOPPEL_WIRE_MAX_MARKERS);
+	for (int i = 0; i < nm; ++i) {
+		std::string what = "markers[" + std::to_string(i) + "]";
+		std::string p = position(f.markers[i].position, what);
+		if (!p.empty())
+			return p;
+		if (!withinRange(f.markers[i].residual_mm, 0.0, kMaxResidualMm))
+			return what + ".residual_mm " + shortNumber(f.markers[i].residual_mm) + " out of range";
+	}
+	int ns = std::min<int>(f.segment_count, DOPPEL_WIRE_MAX_SEGMENTS);
+	for (int i = 0; i < ns; ++i) {
+		std::string p = position(f.segments[i].position, "segments[" + std::to_string(i) + "]");
+		if (!p.empty())
+			return p;
+	}
+	return "";
+}
+
+void ReceiverCore::countLabels(const doppel_marker_frame &f)
+{
+	if (options_.knownLabels.empty())
+		return;
+	int nm = std::min<int>(f.marker_count, DOPPEL_WIRE_MAX_MARKERS);
+	bool duplicate = false;
+	for (int i = 0; i < nm; ++i) {
+		int l = f.markers[i].label;
+		if (l == DOPPEL_WIRE_LABEL_NONE)
+			continue;
+		if (std::find(options_.knownLabels.begin(), options_.knownLabels.end(), l) ==
+		    options_.knownLabels.end())
+			++stats_.badLabels;
+		for (int j = 0; j < i; ++j)
+			duplicate = duplicate || f.markers[j].label == l;
+	}
+	if (duplicate)
+		++stats_.duplicateLabels;
 }
 
 bool ReceiverCore::feed(const uint8_t *data, size_t len, const Endpoint &from, int64_t arrivalNs)
@@ -82,54 +160,137 @@ bool ReceiverCore::feed(const uint8_t *data, size_t len, const Endpoint &from, i
 		stats_.lastError = "receiver: bad packet from " + formatEndpoint(from) + ": " + err.describe();
 		return false;
 	}
-	uint32_t seq = msg->header.sequence;
+	const uint32_t seq = msg->header.sequence;
+	const uint64_t t = msg->body.t_exposure_ns;
+	const std::string at = "receiver: frame " + std::to_string(seq) + " from box " +
+			       std::to_string(msg->header.box_id) + " dropped: ";
+	if (boxId_ >= 0 && msg->header.box_id != boxId_) {
+		++stats_.otherBox;
+		stats_.lastError = at + "following box " + std::to_string(boxId_);
+		return false;
+	}
+	std::string problem = checkFrame(msg->body);
+	if (!problem.empty()) {
+		++stats_.badFrames;
+		stats_.lastError = at + problem;
+		return false;
+	}
+	ReceivedFrame rf;
+	rf.header = msg->header;
+	rf.frame = std::make_unique<doppel_marker_frame>(msg->body);
+	rf.arrivalNs = arrivalNs;
 	if (!started_) {
 		started_ = true;
-		nextSeq_ = seq;
+		boxId_ = msg->header.box_id;
+		nextSeq_ = newestSeq_ = seq;
+		newestTime_ = t;
+		accept(std::move(rf));
+		return true;
 	}
 	// Sequence arithmetic modulo 2^32: "before" means within 2^31 behind.
+	int32_t pastNewest = static_cast<int32_t>(seq - newestSeq_);
 	int32_t ahead = static_cast<int32_t>(seq - nextSeq_);
-	if (ahead < -kRestartGap || ahead > kRestartGap) {
-		// Far outside the window: the sender restarted its sequence (box
-		// reboot, new doppel-fake run). Start over rather than calling
-		// everything late or lost.
-		++stats_.restarts;
-		buffer_.clear();
-		nextSeq_ = seq;
-		ahead = 0;
+	if (pastNewest > kRestartGap || ahead < -kRestartGap)
+		return considerRestart(std::move(rf));
+	if (!candidates_.empty()) {
+		// The old sequence goes on: what looked like a new one was not.
+		stats_.rejectedRestarts += candidates_.size();
+		candidates_.clear();
+		stats_.lastError = "receiver: box " + std::to_string(boxId_) +
+				   ": datagrams far off the sequence ignored, the stream goes on";
+	}
+	// The exposure time must fit the sequence: later numbers, later times,
+	// and not further on than the box's slowest frame rate and a pause.
+	bool timeFits = pastNewest > 0 ? t > newestTime_ &&
+						 t - newestTime_ <= static_cast<uint64_t>(pastNewest) * kMaxPeriodNs + kMaxPauseNs
+			: pastNewest < 0       ? t < newestTime_
+					       : t == newestTime_;
+	if (!timeFits) {
+		++stats_.badFrames;
+		stats_.lastError = at + "t_exposure_ns " + std::to_string(t) + " does not fit frame " +
+				   std::to_string(newestSeq_) + "'s " + std::to_string(newestTime_);
+		return false;
 	}
 	if (ahead < 0) {
-		++stats_.late;
+		if (released_[seq % kReleasedMemory] == seq)
+			++stats_.duplicates;
+		else
+			++stats_.late;
 		return false;
 	}
 	if (buffer_.count(seq)) {
 		++stats_.duplicates;
 		return false;
 	}
+	if (static_cast<int>(buffer_.size()) >= options_.maxBuffered) {
+		++stats_.overflow;
+		stats_.lastError = at + std::to_string(buffer_.size()) + " frames unreleased (pop() not called)";
+		return false;
+	}
+	if (pastNewest > 0) {
+		newestSeq_ = seq;
+		newestTime_ = t;
+	}
+	accept(std::move(rf));
+	return true;
+}
+
+bool ReceiverCore::considerRestart(ReceivedFrame &&rf)
+{
+	if (!candidates_.empty()) {
+		const ReceivedFrame &last = candidates_.back();
+		uint32_t step = rf.header.sequence - last.header.sequence;
+		uint64_t t = rf.frame->t_exposure_ns, lastT = last.frame->t_exposure_ns;
+		bool continues = step >= 1 && step <= kRestartMaxStep && t > lastT &&
+				 t - lastT <= static_cast<uint64_t>(step) * kMaxPeriodNs;
+		if (!continues) {
+			stats_.rejectedRestarts += candidates_.size();
+			candidates_.clear();
+		}
+	}
+	candidates_.push_back(std::move(rf));
+	if (static_cast<int>(candidates_.size()) < options_.restartConfirm)
+		return false;
+	// Confirmed: the old sequence fell silent while a new one went on. What
+	// the old stream still holds is released first, then the new one starts.
+	++stats_.restarts;
+	stats_.lastError = "receiver: box " + std::to_string(boxId_) + " restarted: sequence " +
+			   std::to_string(newestSeq_) + " -> " + std::to_string(candidates_.front().header.sequence);
+	while (!buffer_.empty())
+		ready_.push_back(release(oldest()));
+	offsets_.clear(); // a new sequence may come with a new box clock
+	released_.assign(kReleasedMemory, kNoSequence);
+	nextSeq_ = candidates_.front().header.sequence;
+	newestSeq_ = candidates_.back().header.sequence;
+	newestTime_ = candidates_.back().frame->t_exposure_ns;
+	for (ReceivedFrame &c : candidates_)
+		accept(std::move(c));
+	candidates_.clear();
+	return true;
+}
+
+void ReceiverCore::accept(ReceivedFrame &&rf)
+{
+	countLabels(*rf.frame);
 	++stats_.frames;
 	// Clock offset: arrival - t_sent is offset + network delay; the minimum
 	// over a window removes most of the delay.
-	int64_t off = arrivalNs - static_cast<int64_t>(msg->body.t_sent_ns);
+	int64_t off = rf.arrivalNs - static_cast<int64_t>(rf.frame->t_sent_ns);
 	offsets_.push_back(off);
 	if (static_cast<int>(offsets_.size()) > options_.offsetWindow)
 		offsets_.pop_front();
 	stats_.clockOffsetNs = *std::min_element(offsets_.begin(), offsets_.end());
 	stats_.haveOffset = true;
-	double latMs = static_cast<double>(arrivalNs - stats_.clockOffsetNs -
-					   static_cast<int64_t>(msg->body.t_exposure_ns)) * 1e-6;
+	double latMs = static_cast<double>(rf.arrivalNs - stats_.clockOffsetNs -
+					   static_cast<int64_t>(rf.frame->t_exposure_ns)) * 1e-6;
 	latencies_.push_back(latMs);
 	if (static_cast<int>(latencies_.size()) > options_.latencyWindow)
 		latencies_.pop_front();
 	latencySum_ += latMs;
 	++latencyCount_;
 	stats_.latencyMaxMs = std::max(stats_.latencyMaxMs, latMs);
-
-	ReceivedFrame rf;
-	rf.header = msg->header;
-	rf.frame = std::make_unique<doppel_marker_frame>(msg->body);
-	rf.arrivalNs = arrivalNs;
+	uint32_t seq = rf.header.sequence;
 	buffer_.emplace(seq, std::move(rf));
-	return true;
 }
 
 std::map<uint32_t, ReceivedFrame>::iterator ReceiverCore::oldest()
@@ -143,36 +304,48 @@ std::map<uint32_t, ReceivedFrame>::iterator ReceiverCore::oldest()
 	return best;
 }
 
+ReceivedFrame ReceiverCore::release(std::map<uint32_t, ReceivedFrame>::iterator it)
+{
+	// Everything between the expected sequence and this one never came.
+	stats_.lost += static_cast<uint32_t>(it->first - nextSeq_);
+	ReceivedFrame out = std::move(it->second);
+	nextSeq_ = it->first + 1;
+	released_[it->first % kReleasedMemory] = it->first;
+	buffer_.erase(it);
+	return out;
+}
+
 std::optional<ReceivedFrame> ReceiverCore::pop()
 {
+	if (!ready_.empty()) {
+		ReceivedFrame out = std::move(ready_.front());
+		ready_.pop_front();
+		return out;
+	}
 	if (buffer_.empty())
 		return std::nullopt;
 	auto it = buffer_.find(nextSeq_);
 	if (it == buffer_.end()) {
 		if (static_cast<int>(buffer_.size()) <= options_.jitterFrames)
 			return std::nullopt; // wait: the missing one may still come
-		// Give up on the gap: everything before the oldest buffered is lost.
-		it = oldest();
-		stats_.lost += static_cast<uint32_t>(it->first - nextSeq_);
+		it = oldest();           // give up on the gap
 	}
 	// The expected frame is released at once: buffering only costs latency
 	// when there is a gap.
-	ReceivedFrame out = std::move(it->second);
-	nextSeq_ = it->first + 1;
-	buffer_.erase(it);
-	return out;
+	return release(it);
 }
 
 std::optional<ReceivedFrame> ReceiverCore::flush()
 {
-	if (buffer_.empty())
+	if (!ready_.empty())
+		return pop();
+	if (buffer_.empty()) {
+		// Unconfirmed restart candidates at the end of the stream are dropped.
+		stats_.rejectedRestarts += candidates_.size();
+		candidates_.clear();
 		return std::nullopt;
-	auto it = oldest();
-	stats_.lost += static_cast<uint32_t>(it->first - nextSeq_);
-	ReceivedFrame out = std::move(it->second);
-	nextSeq_ = it->first + 1;
-	buffer_.erase(it);
-	return out;
+	}
+	return release(oldest());
 }
 
 ReceiverStats ReceiverCore::stats() const
@@ -205,6 +378,11 @@ solve::MarkerFrame toMarkerFrame(const doppel_marker_frame &w, const solve::Mark
 		om.residualMm = m.residual_mm;
 		f.markers.push_back(om);
 	}
+	// A label on two markers: neither can be trusted.
+	for (int dup = solve::duplicateLabel(f); dup >= 0; dup = solve::duplicateLabel(f))
+		for (auto &m : f.markers)
+			if (m.marker == dup)
+				m.marker = -1;
 	int ns = std::min<int>(w.segment_count, DOPPEL_WIRE_MAX_SEGMENTS);
 	for (int i = 0; i < ns; ++i) {
 		const doppel_segment_pose &s = w.segments[i];
@@ -310,7 +488,7 @@ int UdpReceiver::poll(int timeoutMs)
 		return 0;
 	int n = 0;
 	uint8_t buf[65536];
-	for (;;) {
+	while (n < kMaxBatch) {
 		sockaddr_in from{};
 		socklen_t fl = sizeof from;
 		ssize_t r = recvfrom(fd_, buf, sizeof buf, 0, reinterpret_cast<sockaddr *>(&from), &fl);

@@ -96,7 +96,7 @@ cat "$tmp/e2.txt"
 check_error "replay with noise" 2 "--noise-mm: not with --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --noise-mm 2
 check_error "replay and bvh" 2 "give one of --bvh, --performer and --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --bvh $clip
 printf '{"frame":0,"t":1,"markers":[]}\n{"frame":1,"t":0.5,"markers":[]}\n' >"$tmp/back.jsonl"
-check_error "replay, time backwards" 1 "back.jsonl: frame 1: t goes backwards" "$bin/doppel-fake" --replay "$tmp/back.jsonl" --out "$tmp/x"
+check_error "replay, time backwards" 1 "back.jsonl:2: t: 0.5 s is not after the previous frame's 1 s" "$bin/doppel-fake" --replay "$tmp/back.jsonl" --out "$tmp/x"
 check_error "replay, malformed" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-fake" --replay tests/fixtures/host/bad_markers.jsonl
 printf '{"frame":0,"t":0,"markers":[]}\n{"frame":1,"t":100000,"markers":[]}\n' >"$tmp/gap.jsonl"
 check_error "replay, long gap" 1 "gap.jsonl: frame 1: t jumps" "$bin/doppel-fake" --replay "$tmp/gap.jsonl" --out "$tmp/x"
@@ -117,9 +117,11 @@ pid=$!
 sleep 0.3
 check "fake 16_47 over UDP" "$bin/doppel-fake" --bvh $clip --udp 127.0.0.1:$port --jitter-ms 2 --truth "$tmp/tu.jsonl"
 wait $pid || { echo "FAIL doppel-solve --listen"; fail=1; }
-# Replay over UDP of frames that share their times (ten per t): every frame
-# arrives, in order.
-awk '{ sub(/"t":[0-9.]+/, sprintf("\"t\":%.1f", int((NR - 1) / 10) / 10)); print }' "$tmp/m.jsonl" >"$tmp/samet.jsonl"
+# Replay over UDP of frames due together (ten within 0.1 ms, every 0.1 s):
+# every frame arrives, in order. Equal times are refused by the reader.
+awk '{ sub(/"t":[0-9.]+/, sprintf("\"t\":%.5f", int((NR - 1) / 10) / 10 + ((NR - 1) % 10) * 1e-5)); print }' "$tmp/m.jsonl" >"$tmp/samet.jsonl"
+printf '{"frame":0,"t":1,"markers":[]}\n{"frame":1,"t":1,"markers":[]}\n' >"$tmp/equal.jsonl"
+check_error "replay, equal times" 1 "equal.jsonl:2: t: 1 s is not after the previous frame's 1 s" "$bin/doppel-fake" --replay "$tmp/equal.jsonl" --out "$tmp/x"
 "$bin/doppel-solve" --listen 127.0.0.1:$port --idle-ms 500 --out "$tmp/ss.jsonl" 2>"$tmp/ss.err" &
 pid=$!
 sleep 0.3
@@ -132,4 +134,21 @@ cat "$tmp/ss.err"
 check_error "udp, nobody listening" 1 "datagrams failed to send" "$bin/doppel-fake" --replay "$tmp/samet.jsonl" --udp 127.0.0.1:$((port + 1))
 check "eval UDP median<=3 p95<=6" "$bin/doppel-eval" --truth "$tmp/tu.jsonl" --solved "$tmp/su.jsonl" --max-median-cm 3 --max-p95-cm 6
 cat "$tmp/out"
+
+# Issue 16: a failing run never replaces a good output, and an output never
+# overwrites an input (weak class "a failing run destroys a good file", bad case 5).
+cp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+cp "$tmp/m.jsonl" "$tmp/in-copy.jsonl"
+printf 'garbage\n' >"$tmp/garbage.jsonl"
+check_error "solve --in X --out X" 1 "the output would overwrite the input" "$bin/doppel-solve" --in "$tmp/in-copy.jsonl" --out "$tmp/in-copy.jsonl"
+check "input intact after --in X --out X" cmp "$tmp/m.jsonl" "$tmp/in-copy.jsonl"
+check_error "solve --bvh-out X --out X" 1 "--bvh-out and --out name the same file" "$bin/doppel-solve" --in "$tmp/m.jsonl" --out "$tmp/same" --bvh-out "$tmp/same"
+check_error "solve garbage onto a good file" 1 "garbage.jsonl:1" "$bin/doppel-solve" --in "$tmp/garbage.jsonl" --out "$tmp/keep.jsonl"
+check "good output kept after garbage" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+check_error "listen, nothing arrives" 1 "no marker frames received" "$bin/doppel-solve" --quiet --listen 127.0.0.1:$((port + 2)) --idle-ms 10 --out "$tmp/keep.jsonl"
+check "good output kept after an empty listen" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+check "no temporary left behind" sh -c "! ls '$tmp' | grep -q '\.tmp-'"
+check_error "fake --out = --truth" 1 "--out and --truth name the same file" "$bin/doppel-fake" --bvh $clip --out "$tmp/keep.jsonl" --truth "$tmp/keep.jsonl"
+check_error "fake --replay X --out X" 1 "the output would overwrite the input --replay" "$bin/doppel-fake" --replay "$tmp/in-copy.jsonl" --out "$tmp/in-copy.jsonl"
+check "good output kept after fake refusals" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
 exit $fail

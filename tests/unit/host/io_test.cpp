@@ -400,9 +400,30 @@ TEST(MarkerJsonl, Malformed)
 		 {"segments[0].q", "unit quaternion"}},
 		{"unknown segment", "{\"frame\":1,\"t\":0,\"markers\":[],\"segments\":[{\"label\":\"lhand\",\"p\":[0,0,0],\"q\":[0,0,0,1]}]}",
 		 {"segments[0].label", "not a cluster"}},
+		// Issue 16, bad case 6: a decoy lhand 0.5 m from the real one.
+		{"label twice", "{\"frame\":1,\"t\":0,\"markers\":[{\"id\":1,\"label\":\"lhand\",\"p\":[0,1,0]},"
+				"{\"id\":2,\"label\":\"lhand\",\"p\":[0.5,1,0]}]}",
+		 {"f:9: markers", "lhand", "two markers"}},
 	};
 	for (const Case &c : cases)
 		expectError([&] { io::parseMarkerLine(c.line, ms, "f:9"); }, c.needles, c.legend);
+	// Repeated frames and time going backwards (issue 16, weak class).
+	struct Sequence {
+		const char *legend;
+		const char *text;
+		std::initializer_list<const char *> needles;
+	} sequences[] = {
+		{"repeated frame", "{\"frame\":1,\"t\":0,\"markers\":[]}\n{\"frame\":1,\"t\":0,\"markers\":[]}\n",
+		 {"s.jsonl:2: frame", "repeated"}},
+		{"frame numbers back", "{\"frame\":5,\"t\":0,\"markers\":[]}\n{\"frame\":4,\"t\":0.01,\"markers\":[]}\n",
+		 {"s.jsonl:2: frame", "4", "5"}},
+		{"time back", "{\"frame\":1,\"t\":0.5,\"markers\":[]}\n{\"frame\":2,\"t\":0.49,\"markers\":[]}\n",
+		 {"s.jsonl:2: t", "not after"}},
+	};
+	for (const Sequence &c : sequences) {
+		std::istringstream in(c.text);
+		expectError([&] { io::readMarkerJsonl(in, ms, "s.jsonl"); }, c.needles, c.legend);
+	}
 	std::ifstream in("tests/fixtures/host/bad_markers.jsonl");
 	expectError([&] { io::readMarkerJsonl(in, ms, "bad_markers.jsonl"); },
 		    {"bad_markers.jsonl:2", "label", "lelbow"}, "fixture");

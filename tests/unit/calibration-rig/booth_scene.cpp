@@ -7,6 +7,9 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <fcntl.h>
+#include <stdexcept>
+#include <sys/file.h>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -148,8 +151,39 @@ BoothScene makeBoothScene()
 	return s;
 }
 
+namespace {
+
+// An exclusive flock on DIR.lock for the lifetime of the object: ctest runs
+// test processes in parallel, and only one of them may check and (re)build
+// a fixture at a time.
+class FixtureLock {
+public:
+	explicit FixtureLock(const std::string &dir)
+	{
+		fs::create_directories(fs::path(dir).parent_path());
+		fd_ = ::open((dir + ".lock").c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+		if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0)
+			throw std::runtime_error(dir + ".lock: cannot lock the test fixture");
+	}
+	~FixtureLock()
+	{
+		if (fd_ >= 0)
+			::close(fd_); // releases the lock
+	}
+	FixtureLock(const FixtureLock &) = delete;
+	FixtureLock &operator=(const FixtureLock &) = delete;
+
+private:
+	int fd_ = -1;
+};
+
+} // namespace
+
 std::string renderBoothScene(const BoothScene &s, const std::string &dir)
 {
+	// Under the lock, a complete fixture of the current version is only ever
+	// read; one of another version (a stale build folder) is replaced.
+	FixtureLock lock(dir);
 	const std::string manifest = dir + "/manifest.txt";
 	{
 		std::ifstream f(manifest);
@@ -157,8 +191,8 @@ std::string renderBoothScene(const BoothScene &s, const std::string &dir)
 		if (f && std::getline(f, line) && line == kVersion)
 			return dir;
 	}
-	// Render into a private folder and rename it into place, so that test
-	// processes running in parallel never see a half-written fixture.
+	// Render into a private folder and rename it into place, so that a
+	// crashed run never leaves a half-written fixture behind.
 	const std::string tmp = dir + ".tmp." + std::to_string(::getpid());
 	fs::remove_all(tmp);
 	const TagFamily fam(s.board.spec.family);
@@ -180,11 +214,8 @@ std::string renderBoothScene(const BoothScene &s, const std::string &dir)
 	        << kVersion << "\n"
 	        << "# Synthetic 3-camera booth (tests/unit/calibration-rig/booth_scene.cpp);"
 	           " regenerated when the version line changes.\n";
-	std::error_code ec;
-	fs::remove_all(dir, ec);
-	fs::rename(tmp, dir, ec);
-	if (ec) // another process won the race; its copy is identical
-		fs::remove_all(tmp);
+	fs::remove_all(dir); // stale: not of the current version
+	fs::rename(tmp, dir);
 	return dir;
 }
 

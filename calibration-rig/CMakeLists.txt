@@ -23,7 +23,7 @@ doppel_add_library(calib
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   LIBS ${OpenCV_LIBS} Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
        ${APRILTAG_LIB} ${APRILTAG_UTILS_LIB}
-  PRIVATE_LIBS PkgConfig::CAIRO)
+  PRIVATE_LIBS PkgConfig::CAIRO doppel::common)
 
 add_executable(doppel-calib apps/doppel_calib.cpp)
 target_link_libraries(doppel-calib PRIVATE doppel::calib)

@@ -1,6 +1,7 @@
 #include "doppel/calib/calibration_io.h"
 
 #include "doppel/calib/error.h"
+#include "doppel/calib_check.h"
 
 #include <Eigen/Dense>
 #include <fstream>
@@ -165,6 +166,19 @@ std::vector<CameraResult> parseCalibrationJson(const std::string &text, const st
 		                .norm();
 		if (orth > 1e-6 || c.worldToCam.R.determinant() < 0)
 			throw Error(where + ".R: not a rotation matrix (orthonormal, det +1)");
+		// The plausibility check shared with the box's reader (common/).
+		doppel_camera_params p{};
+		p.width = c.model.width;
+		p.height = c.model.height;
+		const double K[9] = {c.model.fx, 0, c.model.cx, 0, c.model.fy, c.model.cy, 0, 0, 1};
+		std::copy(K, K + 9, p.K);
+		std::copy(c.model.dist.begin(), c.model.dist.end(), p.dist);
+		std::copy(R.begin(), R.end(), p.R);
+		std::copy(t.begin(), t.end(), p.t);
+		const char *fieldName = "";
+		char why[200];
+		if (doppel_camera_check(&p, &fieldName, why, sizeof why))
+			throw Error(where + "." + fieldName + ": " + why);
 		if (cams[i].contains("rms_px") && cams[i]["rms_px"].is_number())
 			c.rms = cams[i]["rms_px"].get<double>();
 		out.push_back(c);

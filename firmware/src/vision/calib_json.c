@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "doppel/calib_check.h"
 #include "vision/json.h"
 
 static int parse_camera(const cJSON *jc, int idx, const char *name, struct camera *c, char *err,
@@ -78,6 +79,20 @@ static int parse_camera(const cJSON *jc, int idx, const char *name, struct camer
 		if (!cJSON_IsNumber(e) || !(e->valuedouble >= 0))
 			return json_fail(err, errlen, name, KEY("rms_px"), "expected a number >= 0");
 		c->rms_px = e->valuedouble;
+	}
+	{
+		/* The plausibility check shared with doppel-calib (common/). */
+		struct doppel_camera_params p;
+		const char *field = "";
+		char why[200];
+		p.width = c->width;
+		p.height = c->height;
+		memcpy(p.K, c->K, sizeof(p.K));
+		memcpy(p.dist, c->dist, sizeof(p.dist));
+		memcpy(p.R, c->R, sizeof(p.R));
+		memcpy(p.t, c->t, sizeof(p.t));
+		if (doppel_camera_check(&p, &field, why, sizeof(why)))
+			return json_fail(err, errlen, name, KEY(field), "%s", why);
 	}
 #undef KEY
 	return 0;

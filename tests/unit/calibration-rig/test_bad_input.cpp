@@ -1,5 +1,6 @@
 // Bad input gives one clear error line; degenerate data is refused.
 #include "booth_scene.h"
+#include "doppel/calib/calibration_io.h"
 #include "doppel/calib/error.h"
 #include "doppel/calib/solve.h"
 
@@ -196,4 +197,38 @@ TEST(CalibBadInput, MissingFloorView)
 	SolveOptions o;
 	o.floorView = 999;
 	expectError([&] { solveRig(ds, s.board, o); }, {"floor view: frame 999 has no view"});
+}
+
+// The table of calibration files that doppel-calib's reader and the box's
+// must agree on (tests/fixtures/calibration/cases.tsv; the firmware test
+// CalibJson.SharedPlausibilityTable reads the same table).
+TEST(CalibJsonShared, AgreesWithTheBox)
+{
+	const std::string dir = "tests/fixtures/calibration/";
+	std::ifstream table(dir + "cases.tsv");
+	ASSERT_TRUE(table);
+	std::string row;
+	int cases = 0;
+	while (std::getline(table, row)) {
+		if (row.empty() || row[0] == '#')
+			continue;
+		size_t a = row.find('\t'), b = row.find('\t', a + 1);
+		ASSERT_NE(b, std::string::npos) << row;
+		const std::string file = row.substr(0, a), expect = row.substr(a + 1, b - a - 1),
+		                  legend = row.substr(b + 1);
+		std::string err;
+		try {
+			doppel::calib::loadCalibrationJson(dir + file);
+		} catch (const doppel::calib::Error &e) {
+			err = e.what();
+		}
+		if (expect.empty()) {
+			EXPECT_EQ(err, "") << legend;
+		} else {
+			EXPECT_NE(err.find(expect), std::string::npos) << legend << ": " << err;
+			EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+		}
+		++cases;
+	}
+	EXPECT_GE(cases, 10);
 }

@@ -164,3 +164,39 @@ TEST(Markerset, BrokenFilesGiveOneLineErrors)
 }
 
 } // namespace
+
+/* The table of calibration files that the box's reader and doppel-calib's
+ * must agree on (tests/fixtures/calibration/cases.tsv; the calibration-rig
+ * test CalibJsonShared.AgreesWithTheBox reads the same table). */
+TEST(CalibJson, SharedPlausibilityTable)
+{
+	const std::string dir = "tests/fixtures/calibration/";
+	FILE *f = std::fopen((dir + "cases.tsv").c_str(), "r");
+	ASSERT_NE(f, nullptr);
+	char line[512];
+	int cases = 0;
+	while (std::fgets(line, sizeof line, f)) {
+		if (line[0] == '#' || line[0] == '\n')
+			continue;
+		std::string row(line), file, expect, legend;
+		row.erase(row.find_last_not_of("\r\n") + 1);
+		size_t a = row.find('\t'), b = row.find('\t', a + 1);
+		ASSERT_NE(b, std::string::npos) << row;
+		file = row.substr(0, a);
+		expect = row.substr(a + 1, b - a - 1);
+		legend = row.substr(b + 1);
+		calib c;
+		char err[256];
+		int rc = calib_json_load((dir + file).c_str(), &c, err, sizeof err);
+		if (expect.empty()) {
+			EXPECT_EQ(rc, 0) << legend << ": " << err;
+		} else {
+			EXPECT_EQ(rc, -EINVAL) << legend;
+			EXPECT_NE(std::string(err).find(expect), std::string::npos) << legend << ": " << err;
+			EXPECT_EQ(std::string(err).find('\n'), std::string::npos) << err;
+		}
+		++cases;
+	}
+	std::fclose(f);
+	EXPECT_GE(cases, 10);
+}

@@ -19,6 +19,7 @@ doppel_add_library(calib
     src/image_io.cpp
     src/report.cpp
     src/solve.cpp
+    src/strict_json.cpp
     src/synth.cpp
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   LIBS ${OpenCV_LIBS} Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json

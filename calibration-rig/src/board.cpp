@@ -1,4 +1,5 @@
 #include "doppel/calib/board.h"
+#include "strict_json.hpp"
 
 #include "doppel/calib/error.h"
 
@@ -213,12 +214,7 @@ Board loadBoardJson(const std::string &path)
 
 Board parseBoardJson(const std::string &text, const std::string &path)
 {
-	nlohmann::json j;
-	try {
-		j = nlohmann::json::parse(text);
-	} catch (const nlohmann::json::exception &e) {
-		throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-	}
+	const nlohmann::json j = parseStrictJson(text, path);
 	auto need = [&](const char *key) -> const nlohmann::json & {
 		if (!j.is_object() || !j.contains(key))
 			throw Error(path + ": " + key + ": missing");

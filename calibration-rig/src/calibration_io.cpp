@@ -2,6 +2,7 @@
 
 #include "doppel/calib/error.h"
 #include "doppel/calib_check.h"
+#include "strict_json.hpp"
 
 #include <Eigen/Dense>
 #include <fstream>
@@ -71,11 +72,7 @@ std::string readText(const std::string &path)
 
 json parseJson(const std::string &text, const std::string &path)
 {
-	try {
-		return json::parse(text);
-	} catch (const json::exception &e) {
-		throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-	}
+	return parseStrictJson(text, path);
 }
 
 std::vector<double> numbers(const json &j, const std::string &where, size_t n)

@@ -101,15 +101,15 @@ static int parse_camera(const cJSON *jc, int idx, const char *name, struct camer
 int calib_json_parse(const char *text, size_t len, const char *name, struct calib *out, char *err,
 		size_t errlen)
 {
-	cJSON *root = cJSON_ParseWithLength(text, len);
+	cJSON *root;
 	const cJSON *e, *cams, *jc;
 	int rc = 0, i = 0;
 
 	if (err && errlen)
 		err[0] = '\0';
 	memset(out, 0, sizeof(*out));
-	if (!root)
-		return json_fail(err, errlen, name, "(document)", "not valid JSON");
+	if ((rc = json_parse_document(text, len, name, &root, err, errlen)))
+		return rc;
 	if (!cJSON_IsObject(root)) {
 		rc = json_fail(err, errlen, name, "(document)", "expected an object");
 		goto out;

@@ -61,6 +61,71 @@ int json_read_file(const char *path, char **text, size_t *len, char *err, size_t
 	return rc;
 }
 
+/* The path of the first key used twice in an object at or below node, or
+ * 0 when there is none. */
+#define JSON_MAX_MEMBERS 1024 /* per object or array: far above any real file */
+
+static int find_duplicate(const cJSON *node, char *path, size_t pathlen, size_t used, int *too_many)
+{
+	int idx = 0;
+
+	for (const cJSON *c = node->child; c; c = c->next, idx++) {
+		size_t n;
+		if (idx >= JSON_MAX_MEMBERS) {
+			*too_many = 1;
+			return 1;
+		}
+		if (cJSON_IsObject(node)) {
+			for (const cJSON *d = node->child; d != c; d = d->next)
+				if (c->string && d->string && strcmp(c->string, d->string) == 0) {
+					snprintf(path + used, pathlen - used, "%s%s", used ? "." : "",
+						 c->string);
+					return 1;
+				}
+			n = (size_t)snprintf(path + used, pathlen - used, "%s%s", used ? "." : "",
+					     c->string ? c->string : "");
+		} else {
+			n = (size_t)snprintf(path + used, pathlen - used, "[%d]", idx);
+		}
+		if (used + n >= pathlen)
+			n = pathlen - 1 - used;
+		if ((cJSON_IsObject(c) || cJSON_IsArray(c)) &&
+		    find_duplicate(c, path, pathlen, used + n, too_many))
+			return 1;
+		path[used] = '\0';
+	}
+	return 0;
+}
+
+int json_parse_document(const char *text, size_t len, const char *name, cJSON **root, char *err,
+			size_t errlen)
+{
+	const char *end = NULL;
+	char path[128] = "";
+	int too_many = 0;
+
+	*root = cJSON_ParseWithLengthOpts(text, len, &end, 0);
+	if (!*root)
+		return json_fail(err, errlen, name, "(document)", "not valid JSON");
+	for (const char *p = end; p < text + len; p++) {
+		if (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')
+			continue;
+		cJSON_Delete(*root);
+		*root = NULL;
+		return json_fail(err, errlen, name, "(document)", "%s at byte %zu after the JSON",
+				 *p ? "trailing bytes" : "NUL byte", (size_t)(p - text));
+	}
+	if (find_duplicate(*root, path, sizeof(path), 0, &too_many)) {
+		cJSON_Delete(*root);
+		*root = NULL;
+		if (too_many)
+			return json_fail(err, errlen, name, path[0] ? path : "(document)",
+					 "more than %d members", JSON_MAX_MEMBERS);
+		return json_fail(err, errlen, name, path, "duplicate key");
+	}
+	return 0;
+}
+
 int json_fail(char *err, size_t errlen, const char *name, const char *key, const char *fmt, ...)
 {
 	va_list ap;

@@ -190,14 +190,14 @@ static int parse_doc(const cJSON *root, const char *name, struct markerset *ms, 
 int markerset_parse(const char *text, size_t len, const char *name, struct markerset *out,
 		    char *err, size_t errlen)
 {
-	cJSON *root = cJSON_ParseWithLength(text, len);
+	cJSON *root;
 	int rc;
 
 	if (err && errlen)
 		err[0] = '\0';
 	memset(out, 0, sizeof(*out));
-	if (!root)
-		return json_fail(err, errlen, name, "(document)", "not valid JSON");
+	if ((rc = json_parse_document(text, len, name, &root, err, errlen)))
+		return rc;
 	rc = parse_doc(root, name, out, err, errlen);
 	cJSON_Delete(root);
 	if (rc)

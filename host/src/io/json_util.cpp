@@ -1,6 +1,8 @@
 #include "io/json_util.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <vector>
 #include <istream>
 
 #include <cmath>
@@ -8,6 +10,10 @@
 #include <sstream>
 
 namespace doppel::io::json_util {
+
+namespace {
+constexpr size_t kMaxMembers = 1024; // keys per object: far above any real file
+} // namespace
 
 void fail(const std::string &source, const std::string &field, const std::string &problem)
 {
@@ -19,8 +25,34 @@ json parse(const std::string &text, const std::string &source)
 	// The parser would stop at a NUL and ignore the rest of the text.
 	if (size_t nul = text.find('\0'); nul != std::string::npos)
 		fail(source, "JSON", "NUL byte at byte " + std::to_string(nul));
+	// Every object's keys so far, innermost last: a key seen twice is an
+	// error (other readers of the same file may take the other value).
+	std::vector<std::vector<std::string>> keys;
+	auto checkKeys = [&](int, json::parse_event_t event, json &parsed) {
+		switch (event) {
+		case json::parse_event_t::object_start:
+			keys.emplace_back();
+			break;
+		case json::parse_event_t::object_end:
+			keys.pop_back();
+			break;
+		case json::parse_event_t::key: {
+			const std::string &k = parsed.get_ref<const std::string &>();
+			auto &seen = keys.back();
+			if (std::find(seen.begin(), seen.end(), k) != seen.end())
+				fail(source, "JSON", "duplicate key \"" + k + "\"");
+			if (seen.size() >= kMaxMembers)
+				fail(source, "JSON", "an object with more than " + std::to_string(kMaxMembers) + " keys");
+			seen.push_back(k);
+			break;
+		}
+		default:
+			break;
+		}
+		return true;
+	};
 	try {
-		return json::parse(text);
+		return json::parse(text, checkKeys);
 	} catch (const json::parse_error &e) {
 		fail(source, "JSON", "syntax error at byte " + std::to_string(e.byte));
 	} catch (const json::out_of_range &) {

@@ -14,7 +14,10 @@ namespace doppel::io::json_util {
 
 using nlohmann::json;
 
-// Parse JSON text; throws InputError "SOURCE: JSON: <problem>".
+// Parse JSON text; throws InputError "SOURCE: JSON: <problem>". Strict, as
+// every reader of the project's files is: a NUL byte, trailing bytes after
+// the value, a key used twice in one object and an object of more than
+// 1024 keys are errors.
 json parse(const std::string &text, const std::string &source);
 std::string readFile(const std::string &path);
 

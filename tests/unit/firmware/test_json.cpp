@@ -71,6 +71,11 @@ TEST(CalibJson, BrokenFilesGiveOneLineErrors)
 		  "rig.json: version: 2 is not an integer in 1..1" },
 		{ "missing t", ", \"t\": [0,-1,3], \"rms_px\"", ", \"rms_px\"", "rig.json: cameras[0].t: missing" },
 		{ "truncated JSON", "\"world\"", "\"world", "rig.json: (document): not valid JSON" },
+		/* Issue 16: doppel-calib took the last of two keys, this reader the first. */
+		{ "duplicate key", "\"width\": 640,", "\"width\": 640, \"width\": 320,",
+		  "rig.json: cameras[0].width: duplicate key" },
+		{ "duplicate top-level key", "\"version\": 1", "\"version\": 1, \"version\": 1",
+		  "rig.json: version: duplicate key" },
 	};
 	for (auto &c : cases) {
 		std::string text = replace(kCalib, c.from, c.to);
@@ -81,6 +86,26 @@ TEST(CalibJson, BrokenFilesGiveOneLineErrors)
 		EXPECT_STREQ(err, c.message) << c.legend;
 		EXPECT_EQ(cal.ncams, 0) << c.legend;
 	}
+}
+
+TEST(CalibJson, TrailingBytesAreErrors)
+{
+	calib cal;
+	char err[256];
+	std::string garbage = std::string(kCalib) + "\n{\"format\": 1}\n";
+	EXPECT_EQ(calib_json_parse(garbage.data(), garbage.size(), "rig.json", &cal, err, sizeof(err)), -EINVAL);
+	EXPECT_NE(std::string(err).find("rig.json: (document): trailing bytes at byte"), std::string::npos) << err;
+	std::string nul = std::string(kCalib) + '\0' + "junk";
+	EXPECT_EQ(calib_json_parse(nul.data(), nul.size(), "rig.json", &cal, err, sizeof(err)), -EINVAL);
+	EXPECT_NE(std::string(err).find("rig.json: (document): NUL byte at byte"), std::string::npos) << err;
+	std::string spaces = std::string(kCalib) + " \n\t\r\n";
+	EXPECT_EQ(calib_json_parse(spaces.data(), spaces.size(), "rig.json", &cal, err, sizeof(err)), 0) << err;
+	std::string many = "{\"format\": \"doppel-calibration\", \"x\": [";
+	for (int i = 0; i < 2000; i++)
+		many += (i ? ",0" : "0");
+	many += "]}";
+	EXPECT_EQ(calib_json_parse(many.data(), many.size(), "rig.json", &cal, err, sizeof(err)), -EINVAL);
+	EXPECT_STREQ(err, "rig.json: x: more than 1024 members");
 }
 
 TEST(CalibJson, SaveLoadRoundTrip)

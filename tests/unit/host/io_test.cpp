@@ -385,6 +385,12 @@ TEST(MarkerJsonl, Malformed)
 		// parse_error, for a number it cannot hold.
 		{"number overflow", "{\"frame\":1,\"t\":-0.01e351,\"markers\":[]}", {"f:9: JSON", "number out of range"}},
 		{"array", "[1]", {"f:9: JSON", "object"}},
+		// Issue 16: duplicate keys were read as the last value here and the
+		// first in cJSON; trailing bytes were ignored by some readers.
+		{"duplicate key", "{\"frame\":1,\"frame\":2,\"t\":0,\"markers\":[]}", {"f:9: JSON", "duplicate key \"frame\""}},
+		{"nested duplicate key", "{\"frame\":1,\"t\":0,\"markers\":[{\"id\":1,\"id\":2,\"label\":null,\"p\":[0,0,0]}]}",
+		 {"f:9: JSON", "duplicate key \"id\""}},
+		{"trailing bytes", "{\"frame\":1,\"t\":0,\"markers\":[]} x", {"f:9: JSON", "syntax error"}},
 		{"no frame", "{\"t\":0,\"markers\":[]}", {"f:9: frame", "missing"}},
 		{"float frame", "{\"frame\":1.5,\"t\":0,\"markers\":[]}", {"frame", "integer"}},
 		{"negative frame", "{\"frame\":-1,\"t\":0,\"markers\":[]}", {"frame", "out of range"}},

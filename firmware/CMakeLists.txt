@@ -18,7 +18,7 @@ doppel_add_library(sim
   LIBS doppel::vision m)
 
 # Command-line tools (I/O lives here, not in the libraries).
-add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c)
+add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c tools/out_file.c tools/frame_folder.c)
 target_include_directories(doppel_tools_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(doppel_tools_common PUBLIC doppel::vision PNG::PNG m)
 doppel_warnings(doppel_tools_common)

@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "image_io.h"
+#include "out_file.h"
 #include "vision/blob.h"
 
 static const char *prog = "doppel-blobs";
@@ -49,7 +50,7 @@ int main(int argc, char **argv)
 	struct blob_mask *mask = NULL;
 	struct blob *out = NULL;
 	int mask_w = 0, mask_h = 0;
-	char err[512];
+	char err[4608];
 
 	if (!bg)
 		return 1;
@@ -173,8 +174,10 @@ int main(int argc, char **argv)
 			printf("{\"image\":\"");
 			for (const char *p = argv[i]; *p; p++) {
 				if (*p == '"' || *p == '\\')
-					putchar('\\');
-				if ((unsigned char)*p >= 0x20)
+					printf("\\%c", *p);
+				else if ((unsigned char)*p < 0x20)
+					printf("\\u%04x", (unsigned char)*p); /* a newline in a name stays one line */
+				else
 					putchar(*p);
 			}
 			printf("\",\"width\":%d,\"height\":%d,\"blobs\":[", im.width, im.height);
@@ -196,5 +199,7 @@ int main(int argc, char **argv)
 	free(out);
 	free(bg);
 	blob_mask_destroy(mask);
+	if (out_file_close_stdout(prog))
+		status = 1;
 	return status;
 }

@@ -10,6 +10,8 @@
 
 #include "cli.h"
 #include "image_io.h"
+#include "frame_folder.h"
+#include "out_file.h"
 #include "jsonl.h"
 #include "vision/calib_json.h"
 #include "vision/markerset.h"
@@ -28,38 +30,45 @@ static void usage(FILE *f)
 		   "  --threshold N      blob threshold (0..254, default 32)\n");
 }
 
-/* Path of frame n of camera id, or NULL if neither .pgm nor .png exists. */
-static const char *frame_path(char *buf, size_t len, const char *dir, int id, long n)
+/* Scans a frame folder for the calibrated cameras; prints the error. */
+static int scan(const char *dir, const struct calib *cal, struct frame_folder *ff)
 {
-	snprintf(buf, len, "%s/cam%d/%06ld.pgm", dir, id, n);
-	if (access(buf, R_OK) == 0)
-		return buf;
-	snprintf(buf, len, "%s/cam%d/%06ld.png", dir, id, n);
-	if (access(buf, R_OK) == 0)
-		return buf;
-	return NULL;
+	int ids[CALIB_MAX_CAMERAS];
+	char err[4608];
+	for (int c = 0; c < cal->ncams; c++)
+		ids[c] = cal->cams[c].id;
+	if (frame_folder_scan(dir, ids, cal->ncams, ff, err, sizeof(err))) {
+		fprintf(stderr, "%s: %s\n", prog, err);
+		return -1;
+	}
+	for (int i = 0; i < ff->nextra; i++)
+		fprintf(stderr, "%s: %s/cam%d: not in the calibration, ignored\n", prog, dir, ff->extra_ids[i]);
+	return 0;
 }
 
-/* Reads frame n of every camera; frames[c] = NULL where missing. Returns the
+/* Reads frame n of every camera; img[c].px = NULL where missing. Returns the
  * number read, or -1 on a bad file (message printed). */
-static int read_group(const char *dir, const struct calib *cal, long n, struct image *img)
+static int read_group(const struct frame_folder *ff, const struct calib *cal, long n, struct image *img)
 {
-	char path[4096];
+	char path[4200];
 	int got = 0;
 	for (int c = 0; c < cal->ncams; c++) {
-		char err[512];
-		const char *p = frame_path(path, sizeof(path), dir, cal->cams[c].id, n);
+		char err[4608];
+		const char *p = frame_folder_path(ff, c, n, path, sizeof(path));
 		img[c].px = NULL;
 		if (!p)
 			continue;
 		if (image_io_read(p, &img[c], err, sizeof(err))) {
 			fprintf(stderr, "%s: %s\n", prog, err);
+			for (int k = 0; k < c; k++)
+				free(img[k].px);
 			return -1;
 		}
 		if (img[c].width != cal->cams[c].width || img[c].height != cal->cams[c].height) {
 			fprintf(stderr, "%s: %s: image is %dx%d but the calibration of camera %d says %dx%d\n", prog, p,
 				img[c].width, img[c].height, cal->cams[c].id, cal->cams[c].width, cal->cams[c].height);
-			free(img[c].px);
+			for (int k = 0; k <= c; k++)
+				free(img[k].px);
 			img[c].px = NULL;
 			return -1;
 		}
@@ -86,7 +95,9 @@ int main(int argc, char **argv)
 	struct pipeline *pl = NULL;
 	static struct pipeline_result res;
 	struct blob_mask *masks[CALIB_MAX_CAMERAS] = { 0 };
-	char err[512];
+	char err[4608];
+	struct out_file outf;
+	static struct frame_folder ff;
 	FILE *out;
 	long n;
 	int c, status = 0;
@@ -141,9 +152,12 @@ int main(int argc, char **argv)
 				fprintf(stderr, "%s: out of memory\n", prog);
 				return 1;
 			}
-		for (n = 0;; n++) {
+		struct frame_folder bgf;
+		if (scan(bg_dir, &cal, &bgf))
+			return 1;
+		for (n = 0; n < bgf.nframes; n++) {
 			struct image img[CALIB_MAX_CAMERAS];
-			int got = read_group(bg_dir, &cal, n, img);
+			int got = read_group(&bgf, &cal, n, img);
 			if (got < 0)
 				return 1;
 			if (got == 0)
@@ -164,25 +178,27 @@ int main(int argc, char **argv)
 			pipeline_set_mask(pl, k, masks[k]);
 		}
 	}
-	out = strcmp(out_path, "-") ? fopen(out_path, "w") : stdout;
-	if (!out) {
-		fprintf(stderr, "%s: %s: cannot write: %s\n", prog, out_path, strerror(errno));
+	if (scan(dir, &cal, &ff))
+		return 1;
+	if (ff.nframes == 0) {
+		fprintf(stderr, "%s: %s: no frames (expected cam<id>/000000.pgm)\n", prog, dir);
 		return 1;
 	}
-	for (n = 0;; n++) {
+	for (int k = 0; k < cal.ncams; k++)
+		if (ff.missing[k])
+			fprintf(stderr, "%s: %s/%s: %ld of %ld frames missing, their groups go without camera %d\n", prog,
+				dir, ff.cam_dir[k], ff.missing[k], ff.nframes, cal.cams[k].id);
+	/* Written atomically: a failed run leaves an existing output as it was. */
+	if (out_file_open(&outf, prog, out_path))
+		return 1;
+	out = outf.f;
+	for (n = 0; n < ff.nframes; n++) {
 		struct image img[CALIB_MAX_CAMERAS];
 		const uint8_t *frames[CALIB_MAX_CAMERAS];
 		size_t strides[CALIB_MAX_CAMERAS];
-		int got = read_group(dir, &cal, n, img);
+		int got = read_group(&ff, &cal, n, img);
 		if (got < 0) {
 			status = 1;
-			break;
-		}
-		if (got == 0) {
-			if (n == 0) {
-				fprintf(stderr, "%s: %s: no frames (expected cam<id>/000000.pgm)\n", prog, dir);
-				status = 1;
-			}
 			break;
 		}
 		for (int k = 0; k < cal.ncams; k++) {
@@ -194,10 +210,10 @@ int main(int argc, char **argv)
 		for (int k = 0; k < cal.ncams; k++)
 			free(img[k].px);
 	}
-	if (out != stdout && fclose(out) != 0) {
-		fprintf(stderr, "%s: %s: write failed\n", prog, out_path);
+	if (status)
+		out_file_abort(&outf);
+	else if (out_file_commit(&outf, prog))
 		status = 1;
-	}
 	pipeline_destroy(pl);
 	for (int k = 0; k < cal.ncams; k++)
 		blob_mask_destroy(masks[k]);

@@ -11,6 +11,7 @@
 
 #include "cli.h"
 #include "image_io.h"
+#include "out_file.h"
 #include "sim/sim_booth.h"
 #include "vision/calib_json.h"
 
@@ -47,9 +48,10 @@ int main(int argc, char **argv)
 	struct sim_booth_params bp;
 	struct sim_booth *booth;
 	struct calib cal;
-	char path[4096], err[512];
+	char path[4096], err[4608];
 	static uint8_t px[BOOTH_CAMERAS][BOOTH_WIDTH * BOOTH_HEIGHT];
 	uint8_t *frames[BOOTH_CAMERAS] = { px[0], px[1], px[2] };
+	struct out_file truth_file;
 	FILE *truth;
 
 	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -127,23 +129,23 @@ int main(int argc, char **argv)
 		return 1;
 	}
 	snprintf(path, sizeof(path), "%s/truth.jsonl", dir);
-	truth = fopen(path, "w");
-	if (!truth) {
-		fprintf(stderr, "%s: %s: cannot write: %s\n", prog, path, strerror(errno));
+	if (out_file_open(&truth_file, prog, path))
 		return 1;
-	}
+	truth = truth_file.f;
 	for (long n = 0; n < (long)(seconds * fps + 0.5); n++) {
 		struct performer_frame pf;
 		int views[MARKERSET_MAX_MARKERS];
 		double t = start + n / fps;
 		if (sim_booth_render(booth, t, frames, &pf, views)) {
 			fprintf(stderr, "%s: rendering failed\n", prog);
+			out_file_abort(&truth_file);
 			return 1;
 		}
 		for (int k = 0; k < BOOTH_CAMERAS; k++) {
 			snprintf(path, sizeof(path), "%s/cam%d/%06ld.pgm", dir, k, n);
 			if (image_io_write_pgm(path, px[k], BOOTH_WIDTH, BOOTH_HEIGHT)) {
 				fprintf(stderr, "%s: %s: cannot write\n", prog, path);
+				out_file_abort(&truth_file);
 				return 1;
 			}
 		}
@@ -154,7 +156,6 @@ int main(int argc, char **argv)
 				pf.markers[m].p[2], views[m]);
 		fprintf(truth, "],\"segments\":[]}\n");
 	}
-	fclose(truth);
 	sim_booth_destroy(booth);
-	return 0;
+	return out_file_commit(&truth_file, prog) ? 1 : 0;
 }

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static int fail(char *err, size_t errlen, const char *path, const char *msg)
 {
@@ -54,8 +55,11 @@ static int read_pgm(FILE *f, const char *path, struct image *img, char *err, siz
 		return fail(err, errlen, path, "not a binary PGM (P5)");
 	if (pgm_int(f, &w) || pgm_int(f, &h) || pgm_int(f, &maxval))
 		return fail(err, errlen, path, "bad PGM header");
-	if (w < 1 || h < 1 || w > 65535 || h > 65535)
-		return fail(err, errlen, path, "PGM size out of range 1..65535");
+	if (w < 1 || h < 1 || w > IMAGE_IO_MAX_SIDE || h > IMAGE_IO_MAX_SIDE) {
+		snprintf(err, errlen, "%s: PGM size %ldx%ld out of range 1..%d per side", path, w, h,
+			 IMAGE_IO_MAX_SIDE);
+		return -EINVAL;
+	}
 	if (maxval < 1 || maxval > 255)
 		return fail(err, errlen, path, "PGM maxval must be 1..255 (8-bit)");
 	n = (size_t)w * (size_t)h;
@@ -81,9 +85,11 @@ static int read_png(FILE *f, const char *path, struct image *img, char *err, siz
 		snprintf(err, errlen, "%s: %s", path, pi.message);
 		return -EINVAL;
 	}
-	if (pi.width < 1 || pi.height < 1 || pi.width > 65535 || pi.height > 65535) {
+	if (pi.width < 1 || pi.height < 1 || pi.width > IMAGE_IO_MAX_SIDE || pi.height > IMAGE_IO_MAX_SIDE) {
+		snprintf(err, errlen, "%s: PNG size %ux%u out of range 1..%d per side", path,
+			 (unsigned)pi.width, (unsigned)pi.height, IMAGE_IO_MAX_SIDE);
 		png_image_free(&pi);
-		return fail(err, errlen, path, "PNG size out of range 1..65535");
+		return -EINVAL;
 	}
 	pi.format = PNG_FORMAT_GRAY;
 	img->px = malloc(PNG_IMAGE_SIZE(pi));
@@ -110,11 +116,18 @@ int image_io_read(const char *path, struct image *img, char *err, size_t errlen)
 	FILE *f = fopen(path, "rb");
 	int rc;
 
+	struct stat st;
+
 	memset(img, 0, sizeof(*img));
 	if (!f) {
 		rc = -errno;
 		snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
 		return rc;
+	}
+	if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+		fclose(f);
+		snprintf(err, errlen, "%s: is a directory, not an image", path);
+		return -EISDIR;
 	}
 	if (fread(sig, 1, 8, f) != 8) {
 		fclose(f);

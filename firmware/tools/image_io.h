@@ -11,8 +11,14 @@ struct image {
 	uint8_t *px; /* width * height, row stride = width; owned, free() it */
 };
 
+/* Largest image side read: the largest camera a calibration may describe
+ * (DOPPEL_CALIB_MAX_SIDE), so no file makes a tool allocate more than
+ * 16 MB per image. */
+#define IMAGE_IO_MAX_SIDE 4096
+
 /* Reads a PGM (P5, maxval <= 255) or PNG (any type; converted to 8-bit
- * gray) chosen by content. 0, or -errno / -EINVAL with a one-line message
+ * gray) chosen by content. The size is checked before anything is
+ * allocated. 0, or -errno / -EINVAL / -EISDIR with a one-line message
  * naming the file in err. */
 int image_io_read(const char *path, struct image *img, char *err, size_t errlen);
 

@@ -4,6 +4,8 @@
 // errors and non-zero exits.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -202,8 +204,8 @@ TEST_F(Tools, BadInputGivesOneLineErrors)
 		{ "missing options", std::string(DOPPEL_RECON) + " --calib x", 2, "usage: doppel-recon" },
 		{ "bad calibration", std::string(DOPPEL_RECON) + " --calib " + tmpdir() + "/bad_calib.json --markerset data/markersets/booth13.json --frames " + dir + " --out /dev/null",
 		  1, "doppel-recon: " + tmpdir() + "/bad_calib.json: cameras[0].height: missing\n" },
-		{ "no frames", std::string(DOPPEL_RECON) + " --calib " + dir + "/calibration.json --markerset data/markersets/booth13.json --frames " + tmpdir() + " --out /dev/null",
-		  1, "doppel-recon: " + tmpdir() + ": no frames (expected cam<id>/000000.pgm)\n" },
+		{ "no camera folders", std::string(DOPPEL_RECON) + " --calib " + dir + "/calibration.json --markerset data/markersets/booth13.json --frames " + tmpdir() + " --out /dev/null",
+		  1, "doppel-recon: " + tmpdir() + "/cam0: missing (the calibration has camera 0)\n" },
 		{ "bad fps", std::string(DOPPEL_RECON) + " --fps 0 --calib a --markerset b --frames c --out d", 2,
 		  "doppel-recon: --fps: \"0\" is not a number in 1..1000\n" },
 		{ "16-bit PGM", std::string(DOPPEL_BLOBS) + " " + tmpdir() + "/junk.pgm", 1,
@@ -215,6 +217,78 @@ TEST_F(Tools, BadInputGivesOneLineErrors)
 		EXPECT_EQ(run(c.cmd + " > /dev/null", &err), c.rc) << c.legend;
 		EXPECT_EQ(err.compare(0, c.message.size(), c.message), 0) << c.legend << ": got " << err;
 	}
+}
+
+// Issue 16, weak classes: folder problems are errors that name them, a
+// failing run leaves an existing output as it was, and a failed write to
+// standard output is an exit 1.
+TEST_F(Tools, FrameFolderProblemsAndOutputs)
+{
+	const std::string booth = tmpdir() + "/booth", calib = booth + "/calibration.json";
+	auto folder = [&](const std::string &name, const std::string &setup) {
+		std::string d = tmpdir() + "/" + name;
+		std::string cmd = "rm -rf " + d + " && mkdir -p " + d + " && cp -r " + booth + "/cam0 " + booth +
+				  "/cam1 " + booth + "/cam2 " + d + " && cd " + d + " && " + setup;
+		EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+		return d;
+	};
+	const std::string recon = std::string(DOPPEL_RECON) + " --calib " + calib +
+				  " --markerset data/markersets/booth13.json --out /dev/null --frames ";
+	struct {
+		const char *legend;
+		std::string dir, message;
+	} cases[] = {
+		{ "a gap", folder("gap", "rm cam0/000003.pgm cam1/000003.pgm cam2/000003.pgm"),
+		  "/gap: frame 000003 is missing from every camera (frames run to 000049)" },
+		{ "a camera folder missing", folder("nocam2", "rm -r cam2"), "/nocam2/cam2: missing (the calibration has camera 2)" },
+		{ "pgm beside png", folder("both", "cp cam1/000004.pgm cam1/000004.png"), "/both/cam1/000004: both .pgm and .png; keep one" },
+		{ "cam0 beside cam00", folder("twice", "cp -r cam0 cam00"), "/twice: cam0" },
+		{ "not a folder", booth + "/calibration.json", "/booth/calibration.json: not a folder" },
+		{ "a folder for a frame", folder("dirframe", "rm cam2/000005.pgm && mkdir cam2/000005.pgm"), "/dirframe/cam2/000005.pgm: is a directory, not an image" },
+	};
+	std::string err;
+	for (auto &c : cases) {
+		EXPECT_EQ(run(recon + c.dir + " > /dev/null", &err), 1) << c.legend;
+		EXPECT_NE(err.find(c.message), std::string::npos) << c.legend << ": got " << err;
+		EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << c.legend << ": got " << err;
+	}
+	// One camera short of a frame is allowed and reported.
+	std::string partial = folder("partial", "rm cam1/000010.pgm");
+	EXPECT_EQ(run(recon + partial, &err), 0) << err;
+	EXPECT_NE(err.find("/partial/cam1: 1 of 50 frames missing"), std::string::npos) << err;
+	// A failing run leaves a good output as it was, and leaves no temporary.
+	const std::string out = tmpdir() + "/good.jsonl";
+	{
+		std::ofstream f(out);
+		f << "keep me\n";
+	}
+	const std::string onto = std::string(DOPPEL_RECON) + " --calib " + calib +
+				 " --markerset data/markersets/booth13.json --out " + out + " --frames ";
+	EXPECT_EQ(run(onto + cases[0].dir, &err), 1) << err;
+	EXPECT_EQ(run(onto + booth + "/cam0", &err), 1) << err;
+	std::ifstream kept(out);
+	std::string line;
+	std::getline(kept, line);
+	EXPECT_EQ(line, "keep me");
+	EXPECT_NE(run("ls " + tmpdir() + " | grep -q tmp-"), 0) << "a temporary was left behind";
+	// A run that succeeds replaces it.
+	EXPECT_EQ(run(onto + booth, &err), 0) << err;
+	EXPECT_EQ(read_jsonl(out).size(), 50u);
+	// Standard output that cannot be written is an error.
+	EXPECT_EQ(run(std::string(DOPPEL_BLOBS) + " " + booth + "/cam0/000000.pgm > /dev/full", &err), 1);
+	EXPECT_NE(err.find("doppel-blobs: standard output: write error"), std::string::npos) << err;
+	EXPECT_EQ(run(std::string(DOPPEL_RECON) + " --calib " + calib +
+			      " --markerset data/markersets/booth13.json --out - --frames " + booth + " > /dev/full",
+		      &err),
+		  1);
+	EXPECT_NE(err.find("doppel-recon: standard output: write error"), std::string::npos) << err;
+	// A newline in a file name stays inside one JSON line.
+	ASSERT_EQ(std::system(("cp " + booth + "/cam0/000000.pgm '" + tmpdir() + "/a\nb.pgm'").c_str()), 0);
+	ASSERT_EQ(run(std::string(DOPPEL_BLOBS) + " '" + tmpdir() + "/a\nb.pgm' > " + tmpdir() + "/nl.json", &err), 0) << err;
+	std::vector<cJSON *> lines = read_jsonl(tmpdir() + "/nl.json");
+	ASSERT_EQ(lines.size(), 1u);
+	for (cJSON *j : lines)
+		cJSON_Delete(j);
 }
 
 } // namespace

@@ -1,4 +1,5 @@
 // doppel-eval: compare solved segment origins with ground truth.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -67,6 +68,12 @@ int main(int argc, char **argv)
 		if (a.empty())
 			throw io::InputError(args.str("--truth", "") + " and " + args.str("--solved", "") +
 					     ": no frame numbers in common");
+		// Files of the same take match nearly frame for frame; a small share
+		// means a wrong pair of files or a renumbered take.
+		size_t fewer = std::min(truth.size(), solved.size());
+		if (a.size() * 10 < fewer * 9)
+			std::fprintf(stderr, "doppel-eval: warning: only %zu of %zu frames match by frame number\n",
+				     a.size(), fewer);
 		solve::ErrorStats st = solve::originErrors(a, b);
 		std::printf("doppel-eval: %zu frames, %s\n", a.size(), st.summary().c_str());
 		if (args.has("--per-segment"))
@@ -81,6 +88,8 @@ int main(int argc, char **argv)
 			std::printf("doppel-eval: with the true swivels: %s\n",
 				    solve::originErrors(a, swivelled).summary().c_str());
 		}
+		if (std::fflush(stdout) != 0 || std::ferror(stdout))
+			throw io::InputError("standard output: write error");
 		if (st.median * 100.0 > maxMedian || st.p95 * 100.0 > maxP95)
 			return 3;
 	} catch (const io::InputError &e) {

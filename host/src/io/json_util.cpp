@@ -63,6 +63,15 @@ json parse(const std::string &text, const std::string &source)
 	}
 }
 
+void checkFollows(int64_t frame, double t, int64_t prevFrame, double prevT, const std::string &where)
+{
+	if (frame <= prevFrame)
+		fail(where, "frame", std::to_string(frame) + " does not follow frame " + std::to_string(prevFrame) +
+					     " (repeated or out of order)");
+	if (t <= prevT)
+		fail(where, "t", shortNumber(t) + " s is not after the previous frame's " + shortNumber(prevT) + " s");
+}
+
 json parseObjectLine(const std::string &line, const std::string &where)
 {
 	json j = parse(line, where);

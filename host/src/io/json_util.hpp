@@ -5,6 +5,7 @@
 #include <functional>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
+#include <cstdint>
 #include <string>
 
 #include "io/input_error.hpp"
@@ -21,6 +22,10 @@ using nlohmann::json;
 json parse(const std::string &text, const std::string &source);
 std::string readFile(const std::string &path);
 
+// Frame numbers and times of a JSON Lines file must increase from line to
+// line: a repeated or backward frame would make velocities infinite or
+// negative. Throws "WHERE: frame: ..." or "WHERE: t: ...".
+void checkFollows(int64_t frame, double t, int64_t prevFrame, double prevT, const std::string &where);
 // JSON Lines: parse one line that must hold an object; "WHERE: JSON: ..."
 // otherwise.
 json parseObjectLine(const std::string &line, const std::string &where);

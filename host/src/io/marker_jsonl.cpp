@@ -168,15 +168,8 @@ std::vector<MarkerFrame> readMarkerJsonl(std::istream &in, const MarkerSet &set,
 	std::vector<MarkerFrame> frames;
 	forEachLine(in, source, [&](const std::string &line, const std::string &where) {
 		MarkerFrame f = parseMarkerLine(line, set, where);
-		if (!frames.empty()) {
-			const MarkerFrame &prev = frames.back();
-			if (f.frame <= prev.frame)
-				fail(where, "frame", std::to_string(f.frame) + " does not follow frame " +
-							     std::to_string(prev.frame) + " (repeated or out of order)");
-			if (f.t <= prev.t)
-				fail(where, "t", shortNumber(f.t) + " s is not after the previous frame's " +
-							 shortNumber(prev.t) + " s");
-		}
+		if (!frames.empty())
+			checkFollows(f.frame, f.t, frames.back().frame, frames.back().t, where);
 		frames.push_back(std::move(f));
 	});
 	return frames;

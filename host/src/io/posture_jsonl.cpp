@@ -122,7 +122,10 @@ std::vector<PostureRecord> readPostureJsonl(std::istream &in, const std::string 
 {
 	std::vector<PostureRecord> out;
 	forEachLine(in, source, [&](const std::string &line, const std::string &where) {
-		out.push_back(parsePostureLine(line, where));
+		PostureRecord r = parsePostureLine(line, where);
+		if (!out.empty())
+			checkFollows(r.frame, r.t, out.back().frame, out.back().t, where);
+		out.push_back(std::move(r));
 	});
 	return out;
 }

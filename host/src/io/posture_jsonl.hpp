@@ -30,6 +30,7 @@ struct PostureRecord {
 std::string formatPostureLine(const PostureRecord &r);
 // Throws InputError "FILE:LINE: FIELD: PROBLEM".
 PostureRecord parsePostureLine(const std::string &line, const std::string &where);
+// Frame numbers and times must increase from line to line.
 std::vector<PostureRecord> readPostureJsonl(std::istream &in, const std::string &source);
 
 } // namespace doppel::io

@@ -52,8 +52,8 @@ tail -n +2 host/src/model/cmu_mean_body_shape.inc >"$tmp/shipped.inc"
 check "body shape matches the shipped one" sh -c "tail -n +2 '$tmp/shape.inc' | cmp - '$tmp/shipped.inc'"
 mkdir "$tmp/noskel"
 check_error "body shape, empty folder" 1 "no .bvh files" "$bin/doppel-body-shape" --dir "$tmp/noskel"
-check_error "body shape, unwritable --inc" 1 "cannot write" "$bin/doppel-body-shape" --inc "$tmp/none/x.inc"
-check_error "body shape, --inc on a full disk" 1 "/dev/full: cannot write" "$bin/doppel-body-shape" --inc /dev/full
+check_error "body shape, unwritable --inc" 1 "x.inc: cannot create file: No such file or directory" "$bin/doppel-body-shape" --inc "$tmp/none/x.inc"
+check_error "body shape, --inc on a full disk" 1 "/dev/full: write error" "$bin/doppel-body-shape" --inc /dev/full
 printf 'HIERARCHY\nROOT Hips\n{\n' >"$tmp/noskel/bad.bvh"
 check_error "body shape, malformed skeleton" 1 "bad.bvh" "$bin/doppel-body-shape" --dir "$tmp/noskel"
 
@@ -151,4 +151,12 @@ check "no temporary left behind" sh -c "! ls '$tmp' | grep -q '\.tmp-'"
 check_error "fake --out = --truth" 1 "--out and --truth name the same file" "$bin/doppel-fake" --bvh $clip --out "$tmp/keep.jsonl" --truth "$tmp/keep.jsonl"
 check_error "fake --replay X --out X" 1 "the output would overwrite the input --replay" "$bin/doppel-fake" --replay "$tmp/in-copy.jsonl" --out "$tmp/in-copy.jsonl"
 check "good output kept after fake refusals" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+check_error "eval to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-eval' --truth '$tmp/t.jsonl' --solved '$tmp/s.jsonl' >/dev/full"
+check_error "body shape to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-body-shape' >/dev/full"
+# Renumbered by +415: only one frame number of the two files is shared.
+awk '{ match($0, /"frame":[0-9]+/); n = substr($0, RSTART + 8, RLENGTH - 8) + 415; sub(/"frame":[0-9]+/, "\"frame\":" n); print }' "$tmp/s.jsonl" >"$tmp/shifted.jsonl"
+"$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/shifted.jsonl" >/dev/null 2>"$tmp/few.err"
+check "eval warns when few frames match" grep -q "warning: only 1 of 416 frames match" "$tmp/few.err"
+sed -n 3p "$tmp/s.jsonl" | cat "$tmp/s.jsonl" - >"$tmp/repeat.jsonl"
+check_error "eval, a repeated posture frame" 1 "repeat.jsonl:417: frame" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/repeat.jsonl"
 exit $fail

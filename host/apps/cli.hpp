@@ -2,6 +2,7 @@
 // "--name value" and "--flag"; unknown options are an error.
 #pragma once
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -57,6 +58,24 @@ public:
 		double v = std::strtod(it->second.c_str(), &end);
 		if (end == it->second.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
 			error_ = k + ": '" + it->second + "' is not a number in [" + fmt(lo) + ", " + fmt(hi) + "]";
+			return def;
+		}
+		return v;
+	}
+
+	// Parse a whole number within [lo, hi] ("1.5" and "1e3" are refused);
+	// on failure sets error() and returns def.
+	long long integer(const std::string &k, long long def, long long lo, long long hi)
+	{
+		auto it = values_.find(k);
+		if (it == values_.end())
+			return def;
+		char *end = nullptr;
+		errno = 0;
+		long long v = std::strtoll(it->second.c_str(), &end, 10);
+		if (end == it->second.c_str() || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
+			error_ = k + ": '" + it->second + "' is not an integer in [" + std::to_string(lo) + ", " +
+				 std::to_string(hi) + "]";
 			return def;
 		}
 		return v;

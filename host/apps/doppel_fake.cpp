@@ -106,7 +106,7 @@ int main(int argc, char **argv)
 	so.dropout = args.num("--dropout", 0.0, 0.0, 1.0);
 	so.occlusionRate = args.num("--occlusion-rate", 0.0, 0.0, 100.0);
 	so.occlusionSeconds = args.num("--occlusion-s", 0.2, 0.0, 60.0);
-	so.seed = static_cast<uint64_t>(args.num("--seed", 1, 0, 1e15));
+	so.seed = static_cast<uint64_t>(args.integer("--seed", 1, 0, 1000000000000000LL));
 	double scale = args.num("--scale", 0.0, 1e-6, 1e3);
 	fake::ScriptOptions sc;
 	sc.body.stature = args.num("--height", 1.70, 1.0, 2.3);
@@ -118,7 +118,7 @@ int main(int argc, char **argv)
 	double latencyMs = args.num("--latency-ms", 1.0, 0.0, 1000.0);
 	double jitterMs = args.num("--jitter-ms", 0.0, 0.0, 1000.0);
 	double packetLoss = args.num("--packet-loss", 0.0, 0.0, 1.0);
-	int boxId = static_cast<int>(args.num("--box-id", 1, 0, 65535));
+	int boxId = static_cast<int>(args.integer("--box-id", 1, 0, 65535));
 	if (!args.error().empty()) {
 		std::fprintf(stderr, "doppel-fake: %s\n", args.error().c_str());
 		return 2;

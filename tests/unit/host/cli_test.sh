@@ -150,6 +150,8 @@ check "good output kept after an empty listen" cmp "$tmp/s.jsonl" "$tmp/keep.jso
 check "no temporary left behind" sh -c "! ls '$tmp' | grep -q '\.tmp-'"
 check_error "fake --out = --truth" 1 "--out and --truth name the same file" "$bin/doppel-fake" --bvh $clip --out "$tmp/keep.jsonl" --truth "$tmp/keep.jsonl"
 check_error "fake --replay X --out X" 1 "the output would overwrite the input --replay" "$bin/doppel-fake" --replay "$tmp/in-copy.jsonl" --out "$tmp/in-copy.jsonl"
+check_error "fake --box-id 1.5" 2 "--box-id: '1.5' is not an integer in" "$bin/doppel-fake" --performer idle --box-id 1.5
+check_error "fake --seed 0.5" 2 "--seed: '0.5' is not an integer" "$bin/doppel-fake" --performer idle --seed 0.5
 check "good output kept after fake refusals" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
 check_error "eval to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-eval' --truth '$tmp/t.jsonl' --solved '$tmp/s.jsonl' >/dev/full"
 check_error "body shape to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-body-shape' >/dev/full"

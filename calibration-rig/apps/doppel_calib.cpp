@@ -9,6 +9,7 @@
 #include "doppel/calib/solve.h"
 
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -218,6 +219,9 @@ int cmdBoard(const Args &a)
 	s.gap = a.num("gap", 25, 0, 1000) / 1000.0;
 	const double ppmm = a.num("preview-px-per-mm", 2, 0.1, 20);
 	const std::string out = a.str("out", "board");
+	if (out.empty() || out.back() == '/')
+		throw Error("board: --out: expected a file name stem such as 'board' or 'prints/a4', got '" +
+		            out + "'");
 	const Board b = makeBoard(s);
 	writeBoardPrint(b, out + ".pdf", out + ".svg", out + ".png", ppmm);
 	saveBoardJson(b, out + ".json");
@@ -296,8 +300,8 @@ int cmdSolve(const Args &a)
 			const long id = eq == std::string::npos
 			                        ? -1
 			                        : std::strtol(s.substr(0, eq).c_str(), &end, 10);
-			if (eq == std::string::npos || eq == 0 || *end || id < 0)
-				throw Error("solve: --serial: expected ID=SERIAL (e.g. 0=M12345), "
+			if (eq == std::string::npos || eq == 0 || *end || id < 0 || id > 255)
+				throw Error("solve: --serial: expected ID=SERIAL with ID 0..255 (e.g. 0=M12345), "
 				            "got '" +
 				            s + "'");
 			meta.serials[static_cast<int>(id)] = s.substr(eq + 1);
@@ -376,6 +380,9 @@ int main(int argc, char **argv)
 		std::vector<std::string> valued, flags;
 		int (*run)(const Args &);
 	};
+	// Library warnings (OpenCV's "[ WARN:0@...]" lines) would break the
+	// one-line error contract; every problem is reported by our own errors.
+	cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
 	const Cmd cmds[] = {
 	        {"board",
 	         kBoardHelp,
@@ -406,7 +413,11 @@ int main(int argc, char **argv)
 			}
 		try {
 			auto flags = c.flags;
-			return c.run(parse(argc, argv, c.valued, flags));
+			Args a = parse(argc, argv, c.valued, flags);
+			if (cmd != "detect" && !a.positional.empty())
+				throw Error(cmd + ": unexpected argument '" + a.positional.front() +
+				            "' (see doppel-calib " + cmd + " --help)");
+			return c.run(a);
 		} catch (const Error &e) {
 			std::fprintf(stderr, "doppel-calib: %s\n", e.what());
 			return 2;

@@ -1,4 +1,5 @@
 #include "doppel/calib/board.h"
+#include "atomic_path.hpp"
 #include "strict_json.hpp"
 
 #include "doppel/calib/error.h"
@@ -194,12 +195,7 @@ void saveBoardJson(const Board &b, const std::string &path)
 			jt["corners"].push_back({c.x(), c.y(), c.z()});
 		j["tags"].push_back(jt);
 	}
-	std::ofstream f(path);
-	if (!f)
-		throw Error(path + ": cannot open for writing");
-	f << j.dump(1) << "\n";
-	if (!f)
-		throw Error(path + ": write failed");
+	writeTextAtomically(path, j.dump(1) + "\n");
 }
 
 Board loadBoardJson(const std::string &path)
@@ -241,6 +237,8 @@ Board parseBoardJson(const std::string &text, const std::string &path)
 				throw Error(path + ": " + key + ": expected a number");
 			return v.get<double>();
 		};
+		if (!need("family").is_string())
+			throw Error(path + ": family: expected a string such as \"tag36h11\"");
 		s.family = need("family").get<std::string>();
 		s.rows = integer("rows");
 		s.cols = integer("cols");
@@ -370,8 +368,11 @@ void drawPage(cairo_t *cr, const Board &b, const TagFamily &fam, double pageW)
 void checkCairo(cairo_surface_t *s, const std::string &path)
 {
 	if (cairo_surface_status(s) != CAIRO_STATUS_SUCCESS)
-		throw Error(path + ": cairo: " + cairo_status_to_string(cairo_surface_status(s)));
+		throw Error(path + ": cannot write (" + cairo_status_to_string(cairo_surface_status(s)) +
+		            ")");
 }
+
+constexpr int kMaxPreviewSide = 8192; // px: 256 MB of RGB24 at most
 
 } // namespace
 
@@ -390,37 +391,47 @@ void writeBoardPrint(const Board &b, const std::string &pdfPath, const std::stri
 		cairo_surface_finish(s);
 		checkCairo(s, path);
 	};
+	const double pxPerM = previewPxPerMm * 1000.0;
+	const double previewW = std::ceil(pageW * pxPerM - 1e-6), previewH = std::ceil(pageH * pxPerM - 1e-6);
+	if (!pngPath.empty() && (previewW > kMaxPreviewSide || previewH > kMaxPreviewSide))
+		throw Error(pngPath + ": a " + std::to_string(static_cast<long>(previewW)) + " x " +
+		            std::to_string(static_cast<long>(previewH)) + " px preview is over " +
+		            std::to_string(kMaxPreviewSide) + " px per side; lower the preview scale");
 	if (!pdfPath.empty()) {
+		AtomicPath out(pdfPath);
 		cairo_surface_t *s =
-		        cairo_pdf_surface_create(pdfPath.c_str(), pageW * kPtPerM, pageH * kPtPerM);
+		        cairo_pdf_surface_create(out.tmp().c_str(), pageW * kPtPerM, pageH * kPtPerM);
 		drawTo(s, kPtPerM, pdfPath);
 		cairo_surface_destroy(s);
+		out.commit();
 	}
 	if (!svgPath.empty()) {
 		// In millimetre document units cairo writes the surface size as is,
 		// so the surface is sized (and drawn) in millimetres.
+		AtomicPath out(svgPath);
 		cairo_surface_t *s =
-		        cairo_svg_surface_create(svgPath.c_str(), pageW * 1000, pageH * 1000);
+		        cairo_svg_surface_create(out.tmp().c_str(), pageW * 1000, pageH * 1000);
 		cairo_svg_surface_set_document_unit(s, CAIRO_SVG_UNIT_MM);
 		drawTo(s, 1000, svgPath);
 		cairo_surface_destroy(s);
+		out.commit();
 	}
 	if (!pngPath.empty()) {
-		const double pxPerM = previewPxPerMm * 1000.0;
+		AtomicPath out(pngPath);
 		cairo_surface_t *s = cairo_image_surface_create(
-		        CAIRO_FORMAT_RGB24, static_cast<int>(std::ceil(pageW * pxPerM - 1e-6)),
-		        static_cast<int>(std::ceil(pageH * pxPerM - 1e-6)));
+		        CAIRO_FORMAT_RGB24, static_cast<int>(previewW), static_cast<int>(previewH));
 		checkCairo(s, pngPath);
 		cairo_t *cr = cairo_create(s);
 		cairo_scale(cr, pxPerM, pxPerM);
 		drawPage(cr, b, fam, pageW);
 		cairo_destroy(cr);
 		cairo_surface_flush(s);
-		const cairo_status_t st = cairo_surface_write_to_png(s, pngPath.c_str());
+		const cairo_status_t st = cairo_surface_write_to_png(s, out.tmp().c_str());
 		cairo_surface_destroy(s);
 		if (st != CAIRO_STATUS_SUCCESS)
 			throw Error(pngPath + ": cannot write PNG (" + cairo_status_to_string(st) +
 			            ")");
+		out.commit();
 	}
 }
 

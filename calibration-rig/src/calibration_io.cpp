@@ -2,6 +2,7 @@
 
 #include "doppel/calib/error.h"
 #include "doppel/calib_check.h"
+#include "atomic_path.hpp"
 #include "strict_json.hpp"
 
 #include <Eigen/Dense>
@@ -51,12 +52,7 @@ void saveCalibrationJson(const SolveResult &r, const CalibrationMeta &meta, cons
 	               {"intrinsics_refined", r.intrinsicsRefined},
 	               {"outliers", r.totalOutliers},
 	               {"model", "opencv pinhole + k1,k2,p1,p2,k3; pixel centres at integers"}};
-	std::ofstream f(path);
-	if (!f)
-		throw Error(path + ": cannot open for writing");
-	f << j.dump(2) << "\n";
-	if (!f)
-		throw Error(path + ": write failed");
+	writeTextAtomically(path, j.dump(2) + "\n");
 }
 
 namespace

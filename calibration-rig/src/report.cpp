@@ -1,6 +1,7 @@
 #include "doppel/calib/report.h"
 
 #include "doppel/calib/error.h"
+#include "atomic_path.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -213,13 +214,8 @@ void writeReport(const SolveResult &r, const ReportInfo &info, const std::string
 		worst << "<tr><td>cam" << w.cam << "</td><td>" << w.frame << "</td><td>"
 		      << w.corners << "</td><td>" << fmt(w.rms, 3) << "</td></tr>\n";
 	}
-	{
-		std::ofstream f(outDir + "/report.json");
-		f << j.dump(2) << "\n";
-		if (!f)
-			throw Error(outDir + "/report.json: write failed");
-	}
-	std::ofstream h(outDir + "/report.html");
+	writeTextAtomically(outDir + "/report.json", j.dump(2) + "\n");
+	std::ostringstream h;
 	h << "<!doctype html><html><head><meta charset=\"utf-8\"><title>Doppel calibration "
 	     "report</title>\n"
 	     "<style>body{font-family:sans-serif;margin:1.5em;max-width:1400px}table{border-"
@@ -252,8 +248,7 @@ void writeReport(const SolveResult &r, const ReportInfo &info, const std::string
 		  << c.id << " coverage\"><img src=\"cam" << c.id << "_residuals.png\" alt=\"cam"
 		  << c.id << " residuals\"></div>\n";
 	h << "</body></html>\n";
-	if (!h)
-		throw Error(outDir + "/report.html: write failed");
+	writeTextAtomically(outDir + "/report.html", h.str());
 }
 
 } // namespace doppel::calib

@@ -56,6 +56,35 @@ std::string tempDir(const std::string &name)
 
 } // namespace
 
+// Issue 16, bad case 8 and weak classes: a huge image is refused from its
+// header, before the decoder allocates, and the board JSON's types are
+// checked with the file's name.
+TEST(CalibCli, HugeImagesAndWrongTypesAreRefusedClearly)
+{
+	const std::string dir = tempDir("clihuge");
+	// A 20000 x 20000 PNG of zeros (a few hundred bytes; 400 MB decoded).
+	const CliRun gen = run("board --out " + dir + "/board");
+	ASSERT_EQ(gen.rc, 0) << gen.err;
+	{
+		std::ofstream f(dir + "/huge.pgm", std::ios::binary);
+		f << "P5\n20000 20000\n255\n";
+	}
+	CliRun r = run("detect " + dir + "/huge.pgm");
+	EXPECT_EQ(r.rc, 2);
+	EXPECT_NE(r.err.find("huge.pgm: size 20000x20000 outside 1..4096 per side"), std::string::npos) << r.err;
+	{
+		std::ifstream in(dir + "/board.json");
+		nlohmann::json j = nlohmann::json::parse(in);
+		j["family"] = 36;
+		std::ofstream(dir + "/f36.json") << j.dump();
+	}
+	r = run("detect --board " + dir + "/f36.json " + dir + "/huge.pgm");
+	EXPECT_EQ(r.rc, 2);
+	EXPECT_NE(r.err.find("f36.json: family: expected a string"), std::string::npos) << r.err;
+	EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+	fs::remove_all(dir);
+}
+
 TEST(CalibCli, HelpEverywhere)
 {
 	for (const char *c :
@@ -88,6 +117,15 @@ TEST(CalibCli, BadInputIsOneLineAndExit2)
 	        {"missing image", "detect " + dir + "/x.pgm", "x.pgm: image not found"},
 	        {"bad serial", "solve --board b --frames f --serial cam0",
 	         "--serial: expected ID=SERIAL"},
+	        // Issue 16: options ignored, truncated or leaking library internals.
+	        {"overflowing serial id", "solve --board b --frames f --serial 99999999999999999999=a",
+	         "--serial: expected ID=SERIAL with ID 0..255"},
+	        {"stray argument", "solve --board b --frames f extra", "solve: unexpected argument 'extra'"},
+	        {"empty --out", "board --out ''", "board: --out: expected a file name stem"},
+	        {"preview too large", "board --rows 24 --cols 24 --tag-size 100 --preview-px-per-mm 10 --out " + dir + "/big",
+	         "px preview is over 8192 px per side"},
+	        {"missing output folder", "board --out " + dir + "/none/b", "none/b.pdf: cannot create: No such file or directory"},
+	        {"directory for an image", "detect " + dir, "is a directory, not an image"},
 	};
 	for (const auto &c : cases) {
 		SCOPED_TRACE(c.legend);

@@ -55,8 +55,10 @@ static int parse_doc(const cJSON *root, const char *name, struct markerset *ms, 
 	if ((rc = get_string(root, "name", ms->name, name, "name", err, errlen)))
 		return rc;
 	e = cJSON_GetObjectItemCaseSensitive(root, "marker_diameter_m");
-	if (!cJSON_IsNumber(e) || !(e->valuedouble > 0 && e->valuedouble < 0.1))
-		return json_fail(err, errlen, name, "marker_diameter_m", "expected a number in (0, 0.1)");
+	if (!cJSON_IsNumber(e) || !(e->valuedouble >= DOPPEL_MARKERSET_MIN_DIAMETER_M &&
+				    e->valuedouble <= DOPPEL_MARKERSET_MAX_DIAMETER_M))
+		return json_fail(err, errlen, name, "marker_diameter_m", "expected a number in %g..%g",
+				 DOPPEL_MARKERSET_MIN_DIAMETER_M, DOPPEL_MARKERSET_MAX_DIAMETER_M);
 	ms->marker_diameter = e->valuedouble;
 
 	/* Clusters first: markers refer to them by segment name. */
@@ -128,8 +130,10 @@ static int parse_doc(const cJSON *root, const char *name, struct markerset *ms, 
 			if ((rc = json_numbers(cJSON_GetObjectItemCaseSensitive(it, "p"), m->p, 3, name, key,
 					       err, errlen)))
 				return rc;
-			if (fabs(m->p[0]) > 1 || fabs(m->p[1]) > 1 || fabs(m->p[2]) > 1)
-				return json_fail(err, errlen, name, key, "coordinates must be within 1 m");
+			for (int k = 0; k < 3; k++)
+				if (fabs(m->p[k]) > DOPPEL_MARKERSET_MAX_COORDINATE_M)
+					return json_fail(err, errlen, name, key, "coordinates must be within %g m",
+							 DOPPEL_MARKERSET_MAX_COORDINATE_M);
 		} else {
 			m->cluster = -1;
 			m->role = role_of(m->label);
@@ -138,49 +142,32 @@ static int parse_doc(const cJSON *root, const char *name, struct markerset *ms, 
 	}
 	ms->nmarkers = i;
 
-	/* Each cluster: >= 3 markers, matching side lengths, and distinct
-	 * pairwise distances (else its markers cannot be told apart). */
+	/* Each cluster: the geometry rules shared with the host (common/). */
 	arr = cJSON_GetObjectItemCaseSensitive(root, "clusters");
 	i = 0;
 	cJSON_ArrayForEach(it, arr) {
-		struct markerset_cluster *cl = &ms->clusters[i];
+		const struct markerset_cluster *cl = &ms->clusters[i];
 		const cJSON *sides = cJSON_GetObjectItemCaseSensitive(it, "side_lengths_m");
-		double d[MARKERSET_MAX_CLUSTER_MARKERS * MARKERSET_MAX_CLUSTER_MARKERS / 2];
-		int nd = 0;
+		double p[MARKERSET_MAX_CLUSTER_MARKERS][3], side[3];
+		const char *field = "markers";
+		char why[200];
 
-		snprintf(key, sizeof(key), "clusters[%d].markers", i);
-		if (cl->nmarkers < 3)
-			return json_fail(err, errlen, name, key, "cluster \"%s\" has %d markers, needs >= 3",
-					 cl->segment, cl->nmarkers);
 		for (int a = 0; a < cl->nmarkers; a++)
-			for (int b = a + 1; b < cl->nmarkers; b++) {
-				const double *pa = ms->markers[cl->marker[a]].p, *pb = ms->markers[cl->marker[b]].p;
-				d[nd] = sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) +
-					     (pa[2] - pb[2]) * (pa[2] - pb[2]));
-				for (int k = 0; k < nd; k++)
-					if (fabs(d[k] - d[nd]) < 0.01)
-						return json_fail(err, errlen, name, key,
-								 "cluster \"%s\": two marker distances differ by < 10 mm",
-								 cl->segment);
-				nd++;
-			}
-		if (cJSON_IsObject(sides) && cl->nmarkers == 3) {
+			memcpy(p[a], ms->markers[cl->marker[a]].p, sizeof(p[a]));
+		if (cJSON_IsObject(sides)) {
 			static const char *names[3] = { "ab", "bc", "ca" };
-			static const int pair[3][2] = { { 0, 1 }, { 1, 2 }, { 2, 0 } };
-			for (int s = 0; s < 3; s++) {
-				const cJSON *v = cJSON_GetObjectItemCaseSensitive(sides, names[s]);
-				const double *pa = ms->markers[cl->marker[pair[s][0]]].p;
-				const double *pb = ms->markers[cl->marker[pair[s][1]]].p;
-				double len = sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) +
-						  (pa[2] - pb[2]) * (pa[2] - pb[2]));
-				snprintf(key, sizeof(key), "clusters[%d].side_lengths_m.%s", i, names[s]);
+			for (int k = 0; k < 3; k++) {
+				const cJSON *v = cJSON_GetObjectItemCaseSensitive(sides, names[k]);
+				snprintf(key, sizeof(key), "clusters[%d].side_lengths_m.%s", i, names[k]);
 				if (!cJSON_IsNumber(v))
 					return json_fail(err, errlen, name, key, "expected a number");
-				if (fabs(v->valuedouble - len) > 0.001)
-					return json_fail(err, errlen, name, key,
-							 "%.4f m, but the marker coordinates give %.4f m",
-							 v->valuedouble, len);
+				side[k] = v->valuedouble;
 			}
+		}
+		if (doppel_cluster_check((const double(*)[3])p, cl->nmarkers, cJSON_IsObject(sides) ? side : NULL,
+					 &field, why, sizeof(why))) {
+			snprintf(key, sizeof(key), "clusters[%d].%s", i, field);
+			return json_fail(err, errlen, name, key, "cluster \"%s\": %s", cl->segment, why);
 		}
 		i++;
 	}

@@ -7,16 +7,19 @@
 #ifndef DOPPEL_VISION_MARKERSET_H
 #define DOPPEL_VISION_MARKERSET_H
 
+#include "doppel/markerset_check.h"
+
 #include <stddef.h>
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define MARKERSET_MAX_MARKERS 32
-#define MARKERSET_MAX_CLUSTERS 8
-#define MARKERSET_MAX_CLUSTER_MARKERS 6
-#define MARKERSET_LABEL_MAX 24
+/* The limits shared with the host's reader (common/). */
+#define MARKERSET_MAX_MARKERS DOPPEL_MARKERSET_MAX_MARKERS
+#define MARKERSET_MAX_CLUSTERS DOPPEL_MARKERSET_MAX_CLUSTERS
+#define MARKERSET_MAX_CLUSTER_MARKERS DOPPEL_MARKERSET_MAX_CLUSTER_MARKERS
+#define MARKERSET_LABEL_MAX (DOPPEL_MARKERSET_LABEL_MAX + 1) /* with the NUL */
 
 enum markerset_role {
 	MARKERSET_ROLE_CLUSTER = 0,

@@ -1,5 +1,7 @@
 #include "io/marker_set_file.hpp"
 
+#include "doppel/markerset_check.h"
+
 #include <set>
 
 #include "io/json_util.hpp"
@@ -34,8 +36,11 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 		fail(source, "version", "only version 1 is supported");
 	MarkerSet ms;
 	ms.name = string(member(j, "name", source, ""), source, "name");
-	if (const json *d = optionalMember(j, "marker_diameter_m"))
-		ms.markerDiameter = number(*d, source, "marker_diameter_m", 0.001, 0.1);
+	if (ms.name.empty() || ms.name.size() > DOPPEL_MARKERSET_LABEL_MAX)
+		fail(source, "name", "expected a string of 1.." + std::to_string(DOPPEL_MARKERSET_LABEL_MAX) +
+					     " characters");
+	ms.markerDiameter = number(member(j, "marker_diameter_m", source, ""), source, "marker_diameter_m",
+				   DOPPEL_MARKERSET_MIN_DIAMETER_M, DOPPEL_MARKERSET_MAX_DIAMETER_M);
 	if (const json *hs = optionalMember(j, "human_segments")) {
 		if (!hs->is_array() || hs->size() != model::kSegmentCount)
 			fail(source, "human_segments", "expected the 20 human-model segment names");
@@ -47,8 +52,8 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 	const json &cls = member(j, "clusters", source, "");
 	if (!cls.is_array())
 		fail(source, "clusters", "expected an array");
-	if (cls.size() > 16)
-		fail(source, "clusters", "more than 16 clusters");
+	if (cls.size() > DOPPEL_MARKERSET_MAX_CLUSTERS)
+		fail(source, "clusters", "more than " + std::to_string(DOPPEL_MARKERSET_MAX_CLUSTERS) + " clusters");
 	for (size_t i = 0; i < cls.size(); ++i) {
 		std::string f = "clusters[" + std::to_string(i) + "]";
 		Cluster c;
@@ -66,16 +71,17 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 	const json &mks = member(j, "markers", source, "");
 	if (!mks.is_array())
 		fail(source, "markers", "expected an array");
-	if (mks.size() > 255)
-		fail(source, "markers", "more than 255 markers");
+	if (mks.empty() || mks.size() > DOPPEL_MARKERSET_MAX_MARKERS)
+		fail(source, "markers", "expected 1.." + std::to_string(DOPPEL_MARKERSET_MAX_MARKERS) + " markers");
 	std::set<int> ids;
 	for (size_t i = 0; i < mks.size(); ++i) {
 		std::string f = "markers[" + std::to_string(i) + "]";
 		const json &e = mks[i];
 		MarkerDef m;
 		m.label = string(member(e, "label", source, f), source, f + ".label");
-		if (m.label.empty())
-			fail(source, f + ".label", "empty label");
+		if (m.label.empty() || m.label.size() > DOPPEL_MARKERSET_LABEL_MAX)
+			fail(source, f + ".label", "expected a string of 1.." + std::to_string(DOPPEL_MARKERSET_LABEL_MAX) +
+							   " characters");
 		if (ms.findLabel(m.label))
 			fail(source, f + ".label", "duplicate label '" + m.label + "'");
 		m.wireId = static_cast<int>(number(member(e, "wire_id", source, f), source, f + ".wire_id", 0, 254));
@@ -89,7 +95,7 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 			if (!ci)
 				fail(source, f + ".cluster", "unknown cluster '" + cn + "'");
 			m.cluster = *ci;
-			m.inCluster = vec3(member(e, "p", source, f), source, f + ".p", 2.0);
+			m.inCluster = vec3(member(e, "p", source, f), source, f + ".p", DOPPEL_MARKERSET_MAX_COORDINATE_M);
 			m.segment = ms.clusters[*ci].segment;
 			m.offsetInSegment = ms.clusters[*ci].originInSegment + m.inCluster;
 			ms.clusters[*ci].markers.push_back(static_cast<int>(ms.markers.size()));
@@ -116,11 +122,31 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 		if (listed != actual)
 			fail(source, f, "does not match the markers whose \"cluster\" is '" + ms.clusters[i].name + "'");
 	}
-	for (size_t i = 0; i < ms.clusters.size(); ++i)
-		if (ms.clusters[i].markers.size() < 3)
-			fail(source, "clusters[" + std::to_string(i) + "]",
-			     "cluster '" + ms.clusters[i].name + "' has " +
-				     std::to_string(ms.clusters[i].markers.size()) + " markers; need at least 3");
+	// The cluster geometry rules shared with the box (common/).
+	for (size_t i = 0; i < ms.clusters.size(); ++i) {
+		const Cluster &c = ms.clusters[i];
+		const std::string f = "clusters[" + std::to_string(i) + "]";
+		if (c.markers.size() > DOPPEL_MARKERSET_MAX_CLUSTER_MARKERS)
+			fail(source, f + ".markers", "cluster \"" + c.name + "\": more than " +
+							     std::to_string(DOPPEL_MARKERSET_MAX_CLUSTER_MARKERS) + " markers");
+		double p[DOPPEL_MARKERSET_MAX_CLUSTER_MARKERS][3];
+		for (size_t k = 0; k < c.markers.size(); ++k)
+			for (int a = 0; a < 3; ++a)
+				p[k][a] = ms.markers[c.markers[k]].inCluster[a];
+		double sides[3];
+		const json *sl = optionalMember(cls[i], "side_lengths_m");
+		if (sl) {
+			const char *names[3] = {"ab", "bc", "ca"};
+			for (int k = 0; k < 3; ++k)
+				sides[k] = number(member(*sl, names[k], source, f + ".side_lengths_m"), source,
+						  f + ".side_lengths_m." + names[k], 0.0, 10.0);
+		}
+		const char *field = "markers";
+		char why[200];
+		if (doppel_cluster_check(p, static_cast<int>(c.markers.size()), sl ? sides : nullptr, &field, why,
+					 sizeof why))
+			fail(source, f + "." + field, "cluster \"" + c.name + "\": " + why);
+	}
 	return ms;
 }
 

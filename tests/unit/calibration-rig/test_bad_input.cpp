@@ -1,4 +1,5 @@
 // Bad input gives one clear error line; degenerate data is refused.
+#include "../common/case_table.hpp"
 #include "booth_scene.h"
 #include "doppel/calib/calibration_io.h"
 #include "doppel/calib/error.h"
@@ -205,30 +206,20 @@ TEST(CalibBadInput, MissingFloorView)
 TEST(CalibJsonShared, AgreesWithTheBox)
 {
 	const std::string dir = "tests/fixtures/calibration/";
-	std::ifstream table(dir + "cases.tsv");
-	ASSERT_TRUE(table);
-	std::string row;
-	int cases = 0;
-	while (std::getline(table, row)) {
-		if (row.empty() || row[0] == '#')
-			continue;
-		size_t a = row.find('\t'), b = row.find('\t', a + 1);
-		ASSERT_NE(b, std::string::npos) << row;
-		const std::string file = row.substr(0, a), expect = row.substr(a + 1, b - a - 1),
-		                  legend = row.substr(b + 1);
+	const auto rows = doppel::test::readCaseTable(dir + "cases.tsv");
+	for (const auto &c : rows) {
 		std::string err;
 		try {
-			doppel::calib::loadCalibrationJson(dir + file);
+			doppel::calib::loadCalibrationJson(dir + c.file);
 		} catch (const doppel::calib::Error &e) {
 			err = e.what();
 		}
-		if (expect.empty()) {
-			EXPECT_EQ(err, "") << legend;
+		if (c.expect.empty()) {
+			EXPECT_EQ(err, "") << c.legend;
 		} else {
-			EXPECT_NE(err.find(expect), std::string::npos) << legend << ": " << err;
+			EXPECT_NE(err.find(c.expect), std::string::npos) << c.legend << ": " << err;
 			EXPECT_EQ(err.find('\n'), std::string::npos) << err;
 		}
-		++cases;
 	}
-	EXPECT_GE(cases, 10);
+	EXPECT_GE(rows.size(), 10u);
 }

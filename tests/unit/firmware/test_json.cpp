@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <string>
 
+#include "../common/case_table.hpp"
+
 extern "C" {
 #include "vision/calib_json.h"
 #include "vision/markerset.h"
@@ -165,8 +167,8 @@ TEST(Markerset, BrokenFilesGiveOneLineErrors)
 		const char *legend, *from, *to, *message;
 	} cases[] = {
 		{ "side length disagrees", "\"ab\": 0.120", "\"ab\": 0.125",
-		  "booth13.json: clusters[0].side_lengths_m.ab: 0.1250 m, but the marker coordinates give "
-		  "0.1200 m" },
+		  "booth13.json: clusters[0].side_lengths_m.ab: cluster \"head\": 0.1250 m, but the marker "
+		  "coordinates give 0.1200 m" },
 		{ "unknown cluster", "\"cluster\": \"head\",   \"p\": [-0.0657", "\"cluster\": \"hat\",   \"p\": [-0.0657",
 		  "booth13.json: markers[0].cluster: no cluster \"hat\"" },
 		{ "duplicate wire id", "\"wire_id\": 12", "\"wire_id\": 11",
@@ -196,32 +198,38 @@ TEST(Markerset, BrokenFilesGiveOneLineErrors)
 TEST(CalibJson, SharedPlausibilityTable)
 {
 	const std::string dir = "tests/fixtures/calibration/";
-	FILE *f = std::fopen((dir + "cases.tsv").c_str(), "r");
-	ASSERT_NE(f, nullptr);
-	char line[512];
-	int cases = 0;
-	while (std::fgets(line, sizeof line, f)) {
-		if (line[0] == '#' || line[0] == '\n')
-			continue;
-		std::string row(line), file, expect, legend;
-		row.erase(row.find_last_not_of("\r\n") + 1);
-		size_t a = row.find('\t'), b = row.find('\t', a + 1);
-		ASSERT_NE(b, std::string::npos) << row;
-		file = row.substr(0, a);
-		expect = row.substr(a + 1, b - a - 1);
-		legend = row.substr(b + 1);
-		calib c;
+	const auto rows = doppel::test::readCaseTable(dir + "cases.tsv");
+	for (const auto &c : rows) {
+		calib cal;
 		char err[256];
-		int rc = calib_json_load((dir + file).c_str(), &c, err, sizeof err);
-		if (expect.empty()) {
-			EXPECT_EQ(rc, 0) << legend << ": " << err;
+		int rc = calib_json_load((dir + c.file).c_str(), &cal, err, sizeof err);
+		if (c.expect.empty()) {
+			EXPECT_EQ(rc, 0) << c.legend << ": " << err;
 		} else {
-			EXPECT_EQ(rc, -EINVAL) << legend;
-			EXPECT_NE(std::string(err).find(expect), std::string::npos) << legend << ": " << err;
+			EXPECT_EQ(rc, -EINVAL) << c.legend;
+			EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << c.legend << ": " << err;
 			EXPECT_EQ(std::string(err).find('\n'), std::string::npos) << err;
 		}
-		++cases;
 	}
-	std::fclose(f);
-	EXPECT_GE(cases, 10);
+	EXPECT_GE(rows.size(), 10u);
+}
+
+/* The marker-set table the host's reader agrees on
+ * (tests/fixtures/markersets/cases.tsv; host test
+ * MarkerSet.SharedTableAgreesWithTheBox). */
+TEST(Markerset, SharedTable)
+{
+	const auto rows = doppel::test::readCaseTable("tests/fixtures/markersets/cases.tsv");
+	for (const auto &c : rows) {
+		markerset ms;
+		char err[512];
+		int rc = markerset_load(c.file.c_str(), &ms, err, sizeof err);
+		if (c.expect.empty()) {
+			EXPECT_EQ(rc, 0) << c.legend << ": " << err;
+		} else {
+			EXPECT_EQ(rc, -EINVAL) << c.legend;
+			EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << c.legend << ": " << err;
+		}
+	}
+	EXPECT_GE(rows.size(), 8u);
 }

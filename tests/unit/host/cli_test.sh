@@ -35,7 +35,7 @@ check_error "unknown performer" 2 "unknown 'moonwalk'" "$bin/doppel-fake" --perf
 check_error "malformed BVH" 1 "bad_frames.bvh: MOTION" "$bin/doppel-fake" --bvh tests/fixtures/host/bad_frames.bvh
 check_error "missing BVH" 1 "cannot open file" "$bin/doppel-fake" --bvh "$tmp/none.bvh"
 check_error "malformed JSONL" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-solve" --in tests/fixtures/host/bad_markers.jsonl --out "$tmp/x"
-printf '{"format":"doppel-markerset","version":1,"name":"x","clusters":[],"markers":[{"label":"a","wire_id":300}]}\n' >"$tmp/ms.json"
+printf '{"format":"doppel-markerset","version":1,"name":"x","marker_diameter_m":0.015,"clusters":[],"markers":[{"label":"a","wire_id":300}]}\n' >"$tmp/ms.json"
 check_error "malformed marker set" 1 "markers\[0\].wire_id: value 300 out of range" "$bin/doppel-solve" --markerset "$tmp/ms.json" --in tests/fixtures/host/bad_markers.jsonl
 check_error "bad listen address" 1 "--listen" "$bin/doppel-solve" --listen nowhere
 check_error "a directory as input" 1 "$tmp: is a directory" "$bin/doppel-solve" --in "$tmp" --out "$tmp/x"

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../common/case_table.hpp"
 #include "io/bvh.hpp"
 #include "io/input_error.hpp"
 #include "io/joint_map.hpp"
@@ -339,6 +340,26 @@ TEST(MarkerSet, Malformed)
 	};
 	for (const Case &c : cases)
 		expectError([&] { io::parseMarkerSet(c.text, "ms"); }, c.needles, c.legend);
+}
+
+// The marker-set table the box's reader agrees on
+// (tests/fixtures/markersets/cases.tsv; firmware test Markerset.SharedTable).
+TEST(MarkerSet, SharedTableAgreesWithTheBox)
+{
+	const auto rows = doppel::test::readCaseTable("tests/fixtures/markersets/cases.tsv");
+	for (const auto &c : rows) {
+		std::string err;
+		try {
+			io::loadMarkerSet(c.file);
+		} catch (const io::InputError &e) {
+			err = e.what();
+		}
+		if (c.expect.empty())
+			EXPECT_EQ(err, "") << c.legend;
+		else
+			EXPECT_NE(err.find(c.expect), std::string::npos) << c.legend << ": " << err;
+	}
+	EXPECT_GE(rows.size(), 8u);
 }
 
 TEST(MarkerJsonl, RoundTripAndDesignExample)

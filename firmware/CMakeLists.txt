@@ -46,6 +46,10 @@ endif()
 
 # libFuzzer targets for what comes from outside: calibration and marker-set
 # files, and stripe records from cameras (clang + DOPPEL_FUZZ only).
+doppel_add_fuzzer(firmware_image
+  SOURCES fuzz/fuzz_image.c
+  LIBS doppel_tools_common
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/image)
 foreach(f calib markerset stripes)
   doppel_add_fuzzer(firmware_${f}
     SOURCES fuzz/fuzz_${f}.c

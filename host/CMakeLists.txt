@@ -47,6 +47,8 @@ endif()
 
 doppel_add_fuzzer(fuzz_bvh SOURCES fuzz/fuzz_bvh.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/bvh)
+doppel_add_fuzzer(fuzz_receiver SOURCES fuzz/fuzz_receiver.cpp LIBS doppel::io
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/host/corpus_receiver)
 doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/host/corpus_marker_jsonl)
 if(TARGET fuzz_marker_jsonl)

@@ -110,13 +110,26 @@ static int read_png(FILE *f, const char *path, struct image *img, char *err, siz
 	return 0;
 }
 
-int image_io_read(const char *path, struct image *img, char *err, size_t errlen)
+int image_io_read_stream(FILE *f, const char *name, struct image *img, char *err, size_t errlen)
 {
 	unsigned char sig[8];
-	FILE *f = fopen(path, "rb");
-	int rc;
 
+	memset(img, 0, sizeof(*img));
+	if (fread(sig, 1, 8, f) != 8)
+		return fail(err, errlen, name, "too short to be an image");
+	rewind(f);
+	if (sig[0] == 'P' && sig[1] == '5')
+		return read_pgm(f, name, img, err, errlen);
+	if (png_sig_cmp(sig, 0, 8) == 0)
+		return read_png(f, name, img, err, errlen);
+	return fail(err, errlen, name, "neither a PGM (P5) nor a PNG file");
+}
+
+int image_io_read(const char *path, struct image *img, char *err, size_t errlen)
+{
+	FILE *f = fopen(path, "rb");
 	struct stat st;
+	int rc;
 
 	memset(img, 0, sizeof(*img));
 	if (!f) {
@@ -129,17 +142,7 @@ int image_io_read(const char *path, struct image *img, char *err, size_t errlen)
 		snprintf(err, errlen, "%s: is a directory, not an image", path);
 		return -EISDIR;
 	}
-	if (fread(sig, 1, 8, f) != 8) {
-		fclose(f);
-		return fail(err, errlen, path, "too short to be an image");
-	}
-	rewind(f);
-	if (sig[0] == 'P' && sig[1] == '5')
-		rc = read_pgm(f, path, img, err, errlen);
-	else if (png_sig_cmp(sig, 0, 8) == 0)
-		rc = read_png(f, path, img, err, errlen);
-	else
-		rc = fail(err, errlen, path, "neither a PGM (P5) nor a PNG file");
+	rc = image_io_read_stream(f, path, img, err, errlen);
 	fclose(f);
 	return rc;
 }

@@ -4,6 +4,7 @@
 #define DOPPEL_TOOLS_IMAGE_IO_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 
 struct image {
@@ -21,6 +22,9 @@ struct image {
  * allocated. 0, or -errno / -EINVAL / -EISDIR with a one-line message
  * naming the file in err. */
 int image_io_read(const char *path, struct image *img, char *err, size_t errlen);
+
+/* The same from an open stream (seekable); name is used in messages. */
+int image_io_read_stream(FILE *f, const char *name, struct image *img, char *err, size_t errlen);
 
 /* Writes a P5 PGM. 0 or -errno. */
 int image_io_write_pgm(const char *path, const uint8_t *px, int width, int height);

@@ -12,7 +12,9 @@
 namespace doppel::io::json_util {
 
 namespace {
-constexpr size_t kMaxMembers = 1024; // keys per object: far above any real file
+constexpr size_t kMaxMembers = 1024;          // keys per object: far above any real file
+constexpr size_t kMaxLineBytes = 1u << 20;     // a JSON Lines line (a frame is a few kB)
+constexpr size_t kMaxFileBytes = 16u << 20;    // a whole JSON file (marker set, joint map)
 } // namespace
 
 void fail(const std::string &source, const std::string &field, const std::string &problem)
@@ -83,15 +85,29 @@ json parseObjectLine(const std::string &line, const std::string &where)
 void forEachLine(std::istream &in, const std::string &source,
 		 const std::function<void(const std::string &line, const std::string &where)> &parseLine)
 {
-	std::string line;
+	// Lines are read into a bounded buffer: a file without newlines must not
+	// make the reader hold all of it at once.
+	std::vector<char> buf(kMaxLineBytes + 2);
 	int n = 0;
-	while (std::getline(in, line)) {
+	for (;;) {
+		in.getline(buf.data(), static_cast<std::streamsize>(buf.size()));
+		const size_t got = static_cast<size_t>(in.gcount());
+		if (in.fail() && !in.eof() && got == buf.size() - 1)
+			fail(source + ":" + std::to_string(n + 1), "line",
+			     "longer than " + std::to_string(kMaxLineBytes) + " bytes");
+		if (got == 0 && !in)
+			break;
 		++n;
-		if (line.find_first_not_of(" \t\r") == std::string::npos)
-			continue;
-		parseLine(line, source + ":" + std::to_string(n));
+		// gcount counts the newline when one ended the line; a NUL inside
+		// stays in the text, and the JSON parse refuses it.
+		const std::string line(buf.data(), in.eof() ? got : got - 1);
+		if (line.find_first_not_of(" \t\r") != std::string::npos)
+			parseLine(line, source + ":" + std::to_string(n));
+		if (!in)
+			break;
 	}
-	checkRead(in, source);
+	if (in.bad())
+		fail(source, "read", "read error");
 }
 
 std::string shortNumber(double v)
@@ -104,10 +120,15 @@ std::string shortNumber(double v)
 std::string readFile(const std::string &path)
 {
 	std::ifstream in = openInputFile(path, std::ios::binary);
-	std::ostringstream ss;
-	ss << in.rdbuf();
+	std::string text;
+	char chunk[65536];
+	while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+		text.append(chunk, static_cast<size_t>(in.gcount()));
+		if (text.size() > kMaxFileBytes)
+			fail(path, "file", "larger than " + std::to_string(kMaxFileBytes >> 20) + " MiB");
+	}
 	checkRead(in, path);
-	return ss.str();
+	return text;
 }
 
 const json &member(const json &obj, const char *key, const std::string &source, const std::string &field)

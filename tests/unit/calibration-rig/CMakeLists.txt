@@ -35,3 +35,7 @@ doppel_add_fuzzer(calib_json
   SOURCES fuzz_calib_json.cpp
   LIBS doppel::calib
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/calibration-rig/fuzz-corpus)
+doppel_add_fuzzer(calib_image
+  SOURCES fuzz_calib_image.cpp
+  LIBS doppel::calib doppel::common
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/image)

@@ -451,6 +451,20 @@ TEST(MarkerJsonl, Malformed)
 		std::istringstream in(c.text);
 		expectError([&] { io::readMarkerJsonl(in, ms, "s.jsonl"); }, c.needles, c.legend);
 	}
+	// A file without newlines is not read whole into one line (issue 16:
+	// overlong lines), and a NUL inside a line is refused.
+	{
+		std::istringstream in("{\"frame\":0,\"t\":0,\"markers\":[]}\n" + std::string(3u << 20, ' ') + "x\n");
+		expectError([&] { io::readMarkerJsonl(in, ms, "s.jsonl"); }, {"s.jsonl:2: line", "longer than 1048576 bytes"},
+			    "overlong line");
+	}
+	{
+		std::string text = "{\"frame\":0,\"t\":0,\"markers\":[]}";
+		text += '\0';
+		text += "junk\n";
+		std::istringstream in(text);
+		expectError([&] { io::readMarkerJsonl(in, ms, "s.jsonl"); }, {"s.jsonl:1: JSON", "NUL byte"}, "NUL in a line");
+	}
 	std::ifstream in("tests/fixtures/host/bad_markers.jsonl");
 	expectError([&] { io::readMarkerJsonl(in, ms, "bad_markers.jsonl"); },
 		    {"bad_markers.jsonl:2", "label", "lelbow"}, "fixture");

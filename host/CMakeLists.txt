@@ -25,6 +25,11 @@ doppel_add_library(io
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::solve doppel::model doppel::common nlohmann_json::nlohmann_json)
 
+doppel_add_library(physics
+  SOURCES src/physics/collision.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::model)
+
 doppel_add_library(fake
   SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp
   PUBLIC_INCLUDE ${HOST_SRC}

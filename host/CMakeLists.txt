@@ -57,3 +57,24 @@ doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS dopp
 if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
+
+# physics/ragdoll + doppel-gen-reactions: only with MuJoCo (libmujoco-dev).
+# Found by hand: Debian 12's mujocoConfig.cmake names an include folder
+# (libqhull_r) that the package does not install.
+find_library(MUJOCO_LIBRARY mujoco)
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+if(MUJOCO_LIBRARY AND MUJOCO_INCLUDE_DIR)
+  doppel_add_library(ragdoll
+    SOURCES src/physics/ragdoll.cpp
+    PUBLIC_INCLUDE ${HOST_SRC}
+    LIBS doppel::physics doppel::model
+    PRIVATE_LIBS ${MUJOCO_LIBRARY})
+  target_include_directories(doppel_ragdoll SYSTEM PRIVATE ${MUJOCO_INCLUDE_DIR})
+  add_executable(doppel-gen-reactions apps/doppel_gen_reactions.cpp)
+  target_link_libraries(doppel-gen-reactions PRIVATE doppel::ragdoll doppel::io doppel::model
+    nlohmann_json::nlohmann_json)
+  target_compile_definitions(doppel-gen-reactions PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  doppel_warnings(doppel-gen-reactions)
+else()
+  message(STATUS "MuJoCo not found: doppel-gen-reactions is not built (apt-get install libmujoco-dev)")
+endif()

@@ -234,23 +234,30 @@ RigidBody lockedBody(const model::Skeleton &skel, const model::Pose &pose,
 	for (const Part &p : parts) {
 		if (p.m <= 0.0)
 			continue;
-		const double r2 = p.radius * p.radius;
-		Mat3 local;
-		if (p.length > 1e-9) {
-			// Solid cylinder: axial m r^2 / 2, transverse m (3 r^2 + L^2) / 12.
-			const Vec3 u = p.axis / p.length;
-			const double axial = 0.5 * p.m * r2;
-			const double transverse = p.m * (3.0 * r2 + p.length * p.length) / 12.0;
-			const Mat3 uu = glm::outerProduct(u, u);
-			local = transverse * (one - uu) + axial * uu;
-		} else {
-			local = (0.4 * p.m * r2) * one; // a point segment: a sphere
-		}
+		const Mat3 local = cylinderInertia(p.m, p.axis, p.radius);
 		const Vec3 d = p.c - body.centre;
 		inertia += local + p.m * (glm::dot(d, d) * one - glm::outerProduct(d, d));
 	}
 	body.inertia = inertia;
 	return body;
+}
+
+double segmentCentreFraction(int segment)
+{
+	assert(segment >= 0 && segment < kSegmentCount);
+	return centreFractions()[segment];
+}
+
+Mat3 cylinderInertia(double mass, const Vec3 &axis, double radius)
+{
+	const double r2 = radius * radius, length = glm::length(axis);
+	const Mat3 one(1.0);
+	if (!(length > 1e-9))
+		return (0.4 * mass * r2) * one;
+	// Solid cylinder: axial m r^2 / 2, transverse m (3 r^2 + L^2) / 12.
+	const Vec3 u = axis / length;
+	const Mat3 uu = glm::outerProduct(u, u);
+	return (mass * (3.0 * r2 + length * length) / 12.0) * (one - uu) + (0.5 * mass * r2) * uu;
 }
 
 RigidBody effectiveBody(const model::Skeleton &skel, const model::Pose &pose, int segment)

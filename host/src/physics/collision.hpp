@@ -95,6 +95,13 @@ std::array<bool, model::kSegmentCount> effectiveSegments(int segment);
 // treats that character as immovable).
 RigidBody lockedBody(const model::Skeleton &skel, const model::Pose &pose,
 		     const std::array<bool, model::kSegmentCount> &segments);
+// Where model::centreOfMass puts segment s's centre of mass: this fraction
+// of the way from the segment origin to its tip.
+double segmentCentreFraction(int segment);
+// Inertia about its centre of a uniform solid cylinder of @mass along
+// @axis (its full length vector, any frame) with @radius; a sphere of that
+// radius for a zero-length axis. Same frame as @axis.
+Mat3 cylinderInertia(double mass, const Vec3 &axis, double radius);
 // lockedBody(skel, pose, effectiveSegments(segment)).
 RigidBody effectiveBody(const model::Skeleton &skel, const model::Pose &pose, int segment);
 

@@ -11,3 +11,10 @@ set_tests_properties(host_cli_test PROPERTIES TIMEOUT 120 LABELS host)
 doppel_add_gtest(host_fake_test SOURCES fake_test.cpp LIBS doppel::fake doppel::io LABELS host)
 doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::io LABELS host)
 doppel_add_gtest(host_physics_collision_test SOURCES physics_collision_test.cpp LIBS doppel::physics SANITIZED LABELS host)
+if(TARGET doppel_ragdoll)
+  doppel_add_gtest(host_physics_ragdoll_test SOURCES physics_ragdoll_test.cpp
+    LIBS doppel::ragdoll doppel::io LABELS host)
+  target_compile_definitions(host_physics_ragdoll_test PRIVATE
+    DOPPEL_GEN_REACTIONS="$<TARGET_FILE:doppel-gen-reactions>")
+  add_dependencies(host_physics_ragdoll_test doppel-gen-reactions)
+endif()

@@ -1,0 +1,113 @@
+// physics/ragdoll.hpp - a PD-driven MuJoCo ragdoll of the 20-segment human
+// model, pushed from a standing pose (after Zordan et al. 2005, paper ref.
+// 18), to generate the reaction database clips (issue 11 item 6). Built only
+// when MuJoCo is found (library doppel::ragdoll).
+//
+// The ragdoll. One MuJoCo body per model segment, its frame the segment
+// frame (so the recorded body rotations are the model's Pose and
+// model::postureFromPose maps them back exactly). Capsules from
+// model::collisionCapsules collide with the floor only (no self-collision);
+// the feet are flat boxes from heel to toe tip. Masses are the de Leva
+// fractions of model::massFraction, inertias those of solid cylinders along
+// the capsules. Joints are chains of hinges with limits (hinges() lists
+// them); clavicles and toes are welded. Each hinge has a position servo
+// (gain kp, torque limit) and joint damping kd (integrated implicitly):
+// tau = kp (target - q) - kd q', clamped.
+//
+// The controller, every step: in double support the legs track a target
+// from inverse kinematics with the pelvis upright (its current yaw) at the
+// standing height, pulled back over the feet: this holds the pose and the
+// upper body, arms and ankles give way to small pushes (recover). When the
+// extrapolated centre of mass (XcoM, Hof 2005: CoM + v sqrt(l / g)) leaves
+// the support polygon (convex hull of the soles in contact) by more than
+// a margin, the leg on the side of the XcoM swings its foot to the capture
+// point (the XcoM), lifting it on a 0.25 s arc, by the same IK (step); up to
+// maxSteps steps. When the trunk tilts beyond fallTilt, the pelvis drops
+// below fallHeight of its standing height, or no step is left, the servo
+// gains drop to fallGain of their values (fall).
+//
+// Deterministic: the same skeleton, push, options and seed give the same
+// clip bit for bit on the same build (MuJoCo is single-threaded here).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/human_model.hpp"
+
+namespace doppel::physics {
+
+using model::Vec3;
+
+// One hinge of the ragdoll: which segment it moves, its axis in the
+// segment frame, range (rad), servo gain (N m / rad) and damping
+// (N m s / rad) for a 70 kg, 1.70 m body (scaled by mass and stature),
+// torque limit (N m, same scaling).
+struct Hinge {
+	std::string name; // "<segment>_<axis>", e.g. "lthigh_x"
+	int segment;
+	Vec3 axis;
+	double lo, hi;
+	double kp, kd, torque;
+};
+// All hinges, in the order of the MuJoCo model's joints after the root.
+const std::vector<Hinge> &hinges();
+
+struct Push {
+	int segment = model::kChest; // model::Segment pushed
+	Vec3 direction{0, 0, -1};    // unit, horizontal, world (the body starts facing +Z at the origin)
+	double impulse = 40.0;       // N s, delivered as a constant force over duration
+	double duration = 0.1;       // s
+};
+
+struct ReactionOptions {
+	double frameRate = 60.0;     // recorded frames per second (1200 / frameRate steps per frame)
+	double preImpact = 0.2;      // s of standing recorded before the push
+	double settleTime = 0.6;     // s simulated (not recorded) before that, to come to rest
+	double maxDuration = 3.5;    // s, clip length cap (from the first recorded frame)
+	double tailAfterSettled = 0.3; // s recorded after the body has settled
+	bool stepping = true;        // protective steps enabled
+	int maxSteps = 3;
+	double stepMargin = 0.02;    // m the XcoM must be outside the support polygon to step
+	double stepBeyond = 0.10;    // m past the capture point the swing ankle aims
+	double weightShift = 0.5;    // fraction of the way the stance hip carries the pelvis over the stance foot
+	double fallTilt = 0.8;       // rad of trunk tilt that starts a fall
+	double fallHeight = 0.7;     // fraction of the standing pelvis height
+	double fallGain = 0.25;      // servo gain factor once falling
+	std::uint64_t seed = 1;      // stance jitter (+-1 degree per hinge) and tie-breaks
+};
+
+enum class Outcome { Recover, Step, Fall };
+const char *outcomeName(Outcome o); // "recover", "step", "fall"
+
+struct ReactionKeytimes {
+	double impact = 0.0;         // s from the clip start: the push begins
+	std::optional<double> step;  // first protective step's lift-off
+	std::optional<double> ground; // first contact of anything but the feet with the floor
+	double settled = 0.0;        // the CoM speed stays below 0.1 m/s from here on (or the clip end)
+};
+
+struct ReactionClip {
+	std::vector<model::Posture> frames; // the model's posture per frame, metres
+	double frameTime = 1.0 / 60.0;
+	Outcome outcome = Outcome::Recover;
+	ReactionKeytimes keytimes;
+	int steps = 0;                // protective steps taken
+	double standingPelvisHeight = 0.0; // m, at the clip start
+	// Diagnostics over the recorded frames.
+	double maxLimitExcess = 0.0;  // rad, largest hinge excursion beyond its range
+	std::vector<Vec3> com;        // centre of mass per frame, world
+};
+
+// Simulate one push. Throws std::runtime_error when MuJoCo rejects the model
+// or the simulation becomes unstable (non-finite state), naming the cause.
+ReactionClip simulateReaction(const model::Skeleton &skel, const Push &push,
+			      const ReactionOptions &options = {});
+
+// The MJCF text of the ragdoll for a skeleton (also for inspection: the
+// generator's --mjcf option writes it).
+std::string ragdollMjcf(const model::Skeleton &skel);
+
+} // namespace doppel::physics

@@ -84,14 +84,16 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 //    (the expected-flexion IK, TwoBoneChain::lengthSigma, halves that). The
 //    shoulder joint centres, which no marker sees, keep the CMU mean body
 //    shape's subject-to-subject scatter (upper arm origins 2-5 cm median).
-//  - 140_03 lies on the floor for the whole clip, outside what a standing
-//    booth solver assumes (level feet, knees forward of the hips): p95 14 cm
-//    (markers), 13 cm (skeleton); its stature comes from the trunk length.
-//    Its markers-only median (2.79 cm) is the one closest to the bar. Given
+//  - 140_03 (the complete get-up, 1024 frames) lies on the floor for its
+//    first half and then stands up: lying is outside what a standing booth
+//    solver assumes (level feet, knees forward of the hips): p95 11.5 cm
+//    (markers), 11.5 cm (skeleton); its stature comes from the trunk length.
+//    Its markers-only median (2.47 cm) is the one closest to the bar. Given
 //    the true elbow and knee swivels, which no booth13 marker observes, the
-//    p95 would be 7.10 cm (markers) and 6.35 cm (own skeleton): the rest is
+//    p95 would be 6.83 cm (markers) and 4.64 cm (own skeleton): the rest is
 //    mostly the right ankle, behind the single marker of a foot lying on its
-//    side, placed 5.5 cm off (median) by the level-foot rule.
+//    side, placed off by the level-foot rule. (The first 545 frames alone,
+//    all lying, gave p95 13.52 / 13.17 cm and 7.10 / 6.35 true swivel.)
 struct Clip {
 	const char *name;
 	double medianMarkers, p95Markers, noisyMedianMarkers, p95Skeleton;
@@ -99,7 +101,7 @@ struct Clip {
 const Clip kClips[] = {
 	{"16_47", 0, 0, 0, 0},         {"16_20", 0, 0, 0, 0},         {"16_27", 0, 0, 0, 0},
 	{"08_04", 0, 0, 0, 0},         {"132_17", 0, 0, 0, 0},        {"09_01", 0, 7.5, 0, 0},
-	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 0},       {"140_03", 0, 14.0, 0, 13.5},
+	{"16_36", 0, 0, 0, 0},         {"13_18", 0, 8.0, 0, 0},       {"140_03", 0, 12.0, 0, 11.5},
 };
 
 void check(bool knownSkeleton)

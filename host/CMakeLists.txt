@@ -50,6 +50,8 @@ if(TARGET bench_solve)
   target_compile_definitions(bench_solve PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
+doppel_add_benchmark(bench_physics SOURCES bench/bench_physics.cpp LIBS doppel::physics)
+
 doppel_add_fuzzer(fuzz_bvh SOURCES fuzz/fuzz_bvh.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/bvh)
 doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS doppel::io

@@ -40,14 +40,14 @@ const char *kHelp =
 	"  --directions N     horizontal directions, evenly spaced (default 8)\n"
 	"  --sizes LIST       impulses in N s, comma-separated, smallest first; each\n"
 	"                     clip is named by its index: s, m, l, then x3, x4 ...\n"
-	"                     (default 15,45,110)\n"
+	"                     (default 10,28,110)\n"
 	"  --segments LIST    pushed segments (default chest,pelvis,head); the head's\n"
 	"                     impulses are halved (it weighs 7 % of the body)\n"
-	"  --bodies LIST      bodies, cycled over the clips: average (1.75 m, 75 kg),\n"
+	"  --bodies LIST      bodies, cycled over directions and sizes: average (1.75 m, 75 kg),\n"
 	"                     small (1.60 m, 55 kg), large (1.88 m, 95 kg)\n"
 	"                     (default average,small,large)\n"
 	"  --frame-rate HZ    recorded frames per second, a divisor of 1200 (default 60)\n"
-	"  --duration S       longest clip, seconds (default 3.5)\n"
+	"  --duration S       longest clip, seconds (default 3.0)\n"
 	"  --no-stepping      disable the protective steps\n"
 	"  --mjcf FILE        also write the ragdoll's MJCF model (first body)\n"
 	"  --quiet            no per-clip line\n";
@@ -115,7 +115,7 @@ int main(int argc, char **argv)
 	const double seed = args.num("--seed", 1, 0, 4294967295.0);
 	const int directions = static_cast<int>(args.num("--directions", 8, 1, 360));
 	const double frameRate = args.num("--frame-rate", 60, 1, 1200);
-	const double duration = args.num("--duration", 3.5, 1.0, 30.0);
+	const double duration = args.num("--duration", 3.0, 1.0, 30.0);
 	if (!args.error().empty()) {
 		std::fprintf(stderr, "doppel-gen-reactions: %s\n", args.error().c_str());
 		return 2;
@@ -130,7 +130,7 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	std::vector<double> sizes;
-	for (const std::string &s : split(args.str("--sizes", "15,45,110"))) {
+	for (const std::string &s : split(args.str("--sizes", "10,28,110"))) {
 		char *end = nullptr;
 		double v = std::strtod(s.c_str(), &end);
 		if (s.empty() || *end != '\0' || !(v > 0.0 && v <= 1000.0)) {
@@ -192,10 +192,12 @@ int main(int argc, char **argv)
 	const bool quiet = args.has("--quiet");
 	static const char *kSizeNames[] = {"s", "m", "l"};
 	int clipIndex = 0, counts[3] = {0, 0, 0};
-	for (int seg : segments)
+	for (size_t g = 0; g < segments.size(); ++g)
 		for (int k = 0; k < directions; ++k)
 			for (size_t si = 0; si < sizes.size(); ++si, ++clipIndex) {
-				const Body &body = bodies[clipIndex % bodies.size()];
+				// Bodies cycle so that every size meets every body.
+				const int seg = segments[g];
+				const Body &body = bodies[(g + static_cast<size_t>(k) + si) % bodies.size()];
 				const model::Skeleton skel = skeletonOf(body);
 				const double angle = 360.0 * k / directions;
 				const double a = angle * M_PI / 180.0;

@@ -5,8 +5,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <iomanip>
 #include <memory>
@@ -545,6 +543,7 @@ private:
 					     pelvisRot * Vec3(0.0, 0.0, 0.5 * (box_[0].centre.z + 0.0));
 			standOffset_ = soleMid - 0.5 * (ankleOf(0) + ankleOf(1));
 			standOffset_.y = 0.0;
+			footSpacing_ = 0.9 * std::hypot(ankleOf(0).x - ankleOf(1).x, ankleOf(0).z - ankleOf(1).z);
 			standOffsetSet_ = true;
 		}
 		if (mode_ == Mode::Balance) {
@@ -559,6 +558,23 @@ private:
 		}
 		Vec3 target = pelvisPos;
 		target.y = standHeight_;
+		if (mode_ == Mode::Balance && steps_ > 0) {
+			// After a step the feet are apart: hold them where they are by
+			// leg IK, the pelvis upright and moved so the XcoM goes back
+			// over the middle of the soles.
+			Vec3 centre(0.0);
+			for (int f = 0; f < 2; ++f)
+				centre += 0.5 * (ankleOf(f) + upright * Vec3(0.0, 0.0, box_[f].centre.z));
+			Vec3 shift = kPostStepGain * (centre - xcom);
+			shift.y = 0.0;
+			const double len = glm::length(shift);
+			if (len > kPostStepShift)
+				shift *= kPostStepShift / len;
+			target += shift;
+			legIk(0, target, upright, ankleOf(0), upright);
+			legIk(1, target, upright, ankleOf(1), upright);
+			return;
+		}
 		if (mode_ == Mode::Balance) {
 			// Ankle and hip strategy: tilt both legs (ankles against hips,
 			// the pelvis level) so the XcoM goes back over the point it
@@ -568,7 +584,10 @@ private:
 			const double ez = err.x * std::sin(yaw) + err.z * std::cos(yaw);
 			const double ex = err.x * std::cos(yaw) - err.z * std::sin(yaw);
 			const double h = std::max(c.y - mid.y, 0.3);
-			const double pitch = -kBalanceGain * ez / h, roll = kBalanceGain * ex / h;
+			// Clamped: beyond that the foot would roll onto its edge and
+			// lose the floor (the centre of pressure cannot leave the sole).
+			const double pitch = std::clamp(-kBalanceGain * ez / h, -opt_.ankleLimit, opt_.ankleLimit);
+			const double roll = std::clamp(kBalanceGain * ex / h, -opt_.ankleLimit, opt_.ankleLimit);
 			for (size_t i = 0; i < hs.size(); ++i) {
 				if (hs[i].segment < model::kLThigh)
 					continue;
@@ -585,46 +604,47 @@ private:
 		}
 		// Swing.
 		const double s = (t - swingStart_) / kSwingTime;
-		if (s < 0.8) {
+		if (s < 0.6) {
 			// Keep aiming at the capture point while it moves.
-			swingTarget_ = stepTarget(xcom, c);
+			swingTarget_ = stepTarget(xcom, c, (0.7 - s) * kSwingTime);
 		}
-		const double h = std::clamp(s, 0.0, 1.0);
-		const double ease = h * h * (3 - 2 * h);
+		// The foot travels in the first 70 % of the swing and comes down
+		// over the rest, on an arc 6 cm high.
+		const double h = std::clamp(s, 0.0, 1.0), hx = std::clamp(s / 0.7, 0.0, 1.0);
+		const double ease = hx * hx * (3 - 2 * hx);
 		Vec3 ankle = swingFrom_ + (swingTarget_ - swingFrom_) * ease;
-		ankle.y = swingFrom_.y + (s < 1.0 ? 0.07 * std::sin(M_PI * h) : -0.01 * std::min(1.0, (s - 1.0) * 5));
-		// Stance leg: the pelvis upright and shifted over the stance foot
-		// (the hips carry the weight across).
-		{
-			const Vec3 stanceAnkle = ankleOf(1 - swing_);
-			Vec3 side = upright * Vec3(1, 0, 0);
-			const double lateral = glm::dot(stanceAnkle - target, side);
-			target += side * (opt_.weightShift * lateral);
-		}
+		ankle.y = swingFrom_.y + (s < 1.0 ? 0.06 * std::sin(M_PI * h) : -0.01 * std::min(1.0, (s - 1.0) * 5));
+		// Stance leg: the pelvis upright at the standing height.
 		legIk(1 - swing_, target, upright, ankleOf(1 - swing_), upright);
 		// The swing leg's IK uses the pelvis as it is, so the foot lands
 		// where aimed even while the trunk pitches.
 		legIk(swing_, pelvisPos, pelvisRot, ankle, upright);
 		if (!down[swing_])
 			lifted_ = true;
-		if ((s > 0.6 && lifted_ && down[swing_]) || (s > 0.95 && down[swing_]) || s > 2.0) {
+		if ((s > 0.7 && lifted_ && down[swing_]) || (s > 0.95 && down[swing_]) || s > 2.0) {
 			mode_ = Mode::Balance;
 			lastTouchdown_ = t;
 		}
 	}
 
-	Vec3 stepTarget(const Vec3 &xcom, const Vec3 &com) const
+	// Where the swing ankle should land, @remaining s before touchdown.
+	Vec3 stepTarget(const Vec3 &xcom, const Vec3 &com, double remaining) const
 	{
 		const int stance = 1 - swing_;
 		const Vec3 stanceAnkle = ankleOf(stance);
-		// The ankle a little beyond the capture point, so the foot's middle
-		// lands past it.
-		Vec3 e = xcom - com;
+		// On one foot the capture point runs away from the centre of
+		// pressure (the stance sole's middle) as e^(w t), w = sqrt(g / l):
+		// aim at where it will be at touchdown, a little beyond.
+		const Quat prq = toQuat(data_->xquat + 4 * body_[model::kPelvis]);
+		const Vec3 cop = stanceAnkle + prq * Vec3(0.0, 0.0, box_[stance].centre.z);
+		const double grow = std::exp(std::sqrt(kGravity / legLength_) * (std::max(remaining, 0.0) + opt_.stepLead));
+		Vec3 capture = cop + (xcom - cop) * grow;
+		Vec3 e = capture - com;
 		e.y = 0;
 		const double el = glm::length(e);
 		e = el > 1e-6 ? e / el : Vec3(0);
-		Vec3 target(xcom.x + opt_.stepBeyond * e.x, swingFrom_.y, xcom.z + opt_.stepBeyond * e.z);
-		// Not across the stance foot: keep 0.12 m of lateral clearance in the
+		Vec3 target(capture.x + opt_.stepBeyond * e.x, swingFrom_.y, capture.z + opt_.stepBeyond * e.z);
+		// Not across the stance foot: keep the standing foot spacing laterally in the
 		// pelvis frame, and within 0.8 leg lengths of it.
 		const Quat pr = toQuat(data_->xquat + 4 * body_[model::kPelvis]);
 		Vec3 side = pr * Vec3(1, 0, 0);
@@ -634,8 +654,8 @@ private:
 		Vec3 rel = target - stanceAnkle;
 		rel.y = 0;
 		double lateral = glm::dot(rel, side) * sign;
-		if (lateral < 0.12)
-			rel += side * sign * (0.12 - lateral);
+		if (lateral < footSpacing_)
+			rel += side * sign * (footSpacing_ - lateral);
 		const double maxStep = 0.8 * legLength_;
 		if (glm::length(rel) > maxStep)
 			rel *= maxStep / glm::length(rel);
@@ -667,7 +687,7 @@ private:
 		lifted_ = false;
 		swingStart_ = clipT + opt_.settleTime;
 		swingFrom_ = ankleOf(swing_);
-		swingTarget_ = stepTarget(xcom, com);
+		swingTarget_ = stepTarget(xcom, com, 0.7 * kSwingTime);
 		++steps_;
 		if (!firstStep_)
 			firstStep_ = clipT;
@@ -676,6 +696,8 @@ private:
 	enum class Mode { Balance, Swing, Fall };
 	static constexpr double kSwingTime = 0.25;
 	static constexpr double kBalanceGain = 1.0;
+	// After a step: pelvis target shift per metre of XcoM error, and its cap (m).
+	static constexpr double kPostStepGain = 2.0, kPostStepShift = 0.15;
 
 	const model::Skeleton &skel_;
 	ReactionOptions opt_;
@@ -694,6 +716,7 @@ private:
 	Mode mode_ = Mode::Balance;
 	int steps_ = 0, swing_ = 0;
 	bool lifted_ = false;
+	double footSpacing_ = 0.15;
 	double swingStart_ = 0, lastTouchdown_ = -1;
 	Vec3 swingFrom_{0.0}, swingTarget_{0.0};
 	std::optional<double> firstStep_, ground_;
@@ -732,7 +755,7 @@ std::string ragdollMjcf(const model::Skeleton &skel)
 	  << " 0\" integrator=\"Euler\"/>\n"
 	  << " <default>\n"
 	  << "  <geom contype=\"1\" conaffinity=\"2\" condim=\"3\" friction=\"1 0.005 0.0001\"/>\n"
-	  << "  <joint type=\"hinge\" limited=\"true\" armature=\"0.01\"/>\n"
+	  << "  <joint type=\"hinge\" limited=\"true\" armature=\"0.01\" solreflimit=\"0.004 1\"/>\n"
 	  << " </default>\n"
 	  << " <worldbody>\n"
 	  << "  <geom name=\"floor\" type=\"plane\" size=\"50 50 0.1\" zaxis=\"0 1 0\" contype=\"2\" conaffinity=\"1\"/>\n";

@@ -14,17 +14,25 @@
 // (gain kp, torque limit) and joint damping kd (integrated implicitly):
 // tau = kp (target - q) - kd q', clamped.
 //
-// The controller, every step: in double support the legs track a target
-// from inverse kinematics with the pelvis upright (its current yaw) at the
-// standing height, pulled back over the feet: this holds the pose and the
-// upper body, arms and ankles give way to small pushes (recover). When the
-// extrapolated centre of mass (XcoM, Hof 2005: CoM + v sqrt(l / g)) leaves
-// the support polygon (convex hull of the soles in contact) by more than
-// a margin, the leg on the side of the XcoM swings its foot to the capture
-// point (the XcoM), lifting it on a 0.25 s arc, by the same IK (step); up to
-// maxSteps steps. When the trunk tilts beyond fallTilt, the pelvis drops
-// below fallHeight of its standing height, or no step is left, the servo
-// gains drop to fallGain of their values (fall).
+// The controller, every step (1200 Hz). Standing: the hinges hold the
+// standing pose, and both legs lean (hips against ankles, the pelvis level,
+// at most ankleLimit) so the extrapolated centre of mass (XcoM, Hof 2005:
+// CoM + v sqrt(l / g), l = the standing pelvis height) goes back over the
+// middle of the soles; the upper body and arms give way passively (recover).
+// When the XcoM leaves the support polygon (convex hull of the soles in
+// contact) by more than stepMargin, one foot steps (the one off the floor,
+// else the one on the side the XcoM heads, a tie broken by the seed; later
+// steps alternate): its ankle follows a 0.25 s arc, by leg IK with the
+// pelvis as it is, to where the capture point will be at touchdown
+// (growing as e^(t sqrt(g / l)) from the stance sole, predicted stepLead
+// ahead) plus stepBeyond, keeping the standing foot spacing from the stance
+// foot; the stance leg's IK keeps the pelvis upright at standing height.
+// After a step both legs hold their feet by IK, the pelvis moved towards
+// the middle of the soles. Up to maxSteps steps. When the chest tilts
+// beyond fallTilt, the pelvis drops below fallHeight of its standing
+// height, or no step is left and the XcoM is 0.35 m outside, the servo
+// gains drop to fallGain of their values and the targets return to the
+// standing pose (fall).
 //
 // Deterministic: the same skeleton, push, options and seed give the same
 // clip bit for bit on the same build (MuJoCo is single-threaded here).
@@ -69,10 +77,11 @@ struct ReactionOptions {
 	double maxDuration = 3.5;    // s, clip length cap (from the first recorded frame)
 	double tailAfterSettled = 0.3; // s recorded after the body has settled
 	bool stepping = true;        // protective steps enabled
-	int maxSteps = 3;
+	int maxSteps = 2;            // protective steps before giving up
 	double stepMargin = 0.02;    // m the XcoM must be outside the support polygon to step
-	double stepBeyond = 0.10;    // m past the capture point the swing ankle aims
-	double weightShift = 0.5;    // fraction of the way the stance hip carries the pelvis over the stance foot
+	double stepLead = 0.15;      // s added to the swing's remaining time when predicting the capture point
+	double stepBeyond = 0.05;    // m past the capture point the swing ankle aims
+	double ankleLimit = 0.08;    // rad, largest lean of the legs the balance servo asks for
 	double fallTilt = 0.8;       // rad of trunk tilt that starts a fall
 	double fallHeight = 0.7;     // fraction of the standing pelvis height
 	double fallGain = 0.25;      // servo gain factor once falling

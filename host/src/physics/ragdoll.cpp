@@ -536,12 +536,10 @@ private:
 		const auto hull = convexHull(pts);
 		const double outside = outsideDistance(hull, {xcom.x, xcom.z});
 		if (!standOffsetSet_) {
-			// Stand with the CoM over the middle of the soles, about 5 cm
-			// in front of the ankles as people do (the heel is only a
-			// quarter of the foot behind the ankle).
-			const Vec3 soleMid = 0.5 * (ankleOf(0) + ankleOf(1)) +
-					     pelvisRot * Vec3(0.0, 0.0, 0.5 * (box_[0].centre.z + 0.0));
-			standOffset_ = soleMid - 0.5 * (ankleOf(0) + ankleOf(1));
+			// Stand with the CoM half-way from the ankles to the middle of
+			// the soles (3 cm in front of the ankles for 1.75 m), as people
+			// do: the heel is only a quarter of the foot behind the ankle.
+			standOffset_ = pelvisRot * Vec3(0.0, 0.0, 0.5 * box_[0].centre.z);
 			standOffset_.y = 0.0;
 			footSpacing_ = 0.9 * std::hypot(ankleOf(0).x - ankleOf(1).x, ankleOf(0).z - ankleOf(1).z);
 			standOffsetSet_ = true;
@@ -577,8 +575,7 @@ private:
 		}
 		if (mode_ == Mode::Balance) {
 			// Ankle and hip strategy: tilt both legs (ankles against hips,
-			// the pelvis level) so the XcoM goes back over the point it
-			// stood above.
+			// the pelvis level) so the XcoM goes back over the standing point.
 			const Vec3 mid = 0.5 * (ankleOf(0) + ankleOf(1));
 			const Vec3 err = xcom - (mid + standOffset_);
 			const double ez = err.x * std::sin(yaw) + err.z * std::cos(yaw);
@@ -603,10 +600,10 @@ private:
 			return;
 		}
 		// Swing.
-		const double s = (t - swingStart_) / kSwingTime;
+		const double s = (t - swingStart_) / opt_.swingTime;
 		if (s < 0.6) {
 			// Keep aiming at the capture point while it moves.
-			swingTarget_ = stepTarget(xcom, c, (0.7 - s) * kSwingTime);
+			swingTarget_ = stepTarget(xcom, c, (0.7 - s) * opt_.swingTime);
 		}
 		// The foot travels in the first 70 % of the swing and comes down
 		// over the rest, on an arc 6 cm high.
@@ -687,14 +684,13 @@ private:
 		lifted_ = false;
 		swingStart_ = clipT + opt_.settleTime;
 		swingFrom_ = ankleOf(swing_);
-		swingTarget_ = stepTarget(xcom, com, 0.7 * kSwingTime);
+		swingTarget_ = stepTarget(xcom, com, 0.7 * opt_.swingTime);
 		++steps_;
 		if (!firstStep_)
 			firstStep_ = clipT;
 	}
 
 	enum class Mode { Balance, Swing, Fall };
-	static constexpr double kSwingTime = 0.25;
 	static constexpr double kBalanceGain = 1.0;
 	// After a step: pelvis target shift per metre of XcoM error, and its cap (m).
 	static constexpr double kPostStepGain = 2.0, kPostStepShift = 0.15;

@@ -17,12 +17,13 @@
 // The controller, every step (1200 Hz). Standing: the hinges hold the
 // standing pose, and both legs lean (hips against ankles, the pelvis level,
 // at most ankleLimit) so the extrapolated centre of mass (XcoM, Hof 2005:
-// CoM + v sqrt(l / g), l = the standing pelvis height) goes back over the
-// middle of the soles; the upper body and arms give way passively (recover).
+// CoM + v sqrt(l / g), l = the standing pelvis height) goes back over a
+// point 3 cm (for 1.75 m) in front of the ankles; the upper body and arms
+// give way passively (recover).
 // When the XcoM leaves the support polygon (convex hull of the soles in
 // contact) by more than stepMargin, one foot steps (the one off the floor,
 // else the one on the side the XcoM heads, a tie broken by the seed; later
-// steps alternate): its ankle follows a 0.25 s arc, by leg IK with the
+// steps alternate): its ankle follows an arc of swingTime, by leg IK with the
 // pelvis as it is, to where the capture point will be at touchdown
 // (growing as e^(t sqrt(g / l)) from the stance sole, predicted stepLead
 // ahead) plus stepBeyond, keeping the standing foot spacing from the stance
@@ -79,6 +80,7 @@ struct ReactionOptions {
 	bool stepping = true;        // protective steps enabled
 	int maxSteps = 2;            // protective steps before giving up
 	double stepMargin = 0.02;    // m the XcoM must be outside the support polygon to step
+	double swingTime = 0.25;     // s of a step's swing (the foot travels in the first 70 %)
 	double stepLead = 0.15;      // s added to the swing's remaining time when predicting the capture point
 	double stepBeyond = 0.05;    // m past the capture point the swing ankle aims
 	double ankleLimit = 0.08;    // rad, largest lean of the legs the balance servo asks for

@@ -7,13 +7,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
+#include "io/bvh.hpp"
 #include "physics/ragdoll.hpp"
 
 using namespace doppel;
@@ -151,12 +151,14 @@ TEST(GenReactions, WritesClipAndSidecar)
 	EXPECT_TRUE(j["keytimes"]["step"].is_null() || j["keytimes"]["step"].is_number());
 	EXPECT_TRUE(j["keytimes"]["ground"].is_null() || j["keytimes"]["ground"].is_number());
 	EXPECT_GE(j["keytimes"]["settled"].get<double>(), 0.2);
-	std::ifstream bvh(base + ".bvh");
-	ASSERT_TRUE(bvh);
-	std::stringstream ss;
-	ss << bvh.rdbuf();
-	EXPECT_EQ(ss.str().rfind("HIERARCHY", 0), 0u);
-	EXPECT_NE(ss.str().find("Frame Time: 0.01666"), std::string::npos);
+	// The BVH reads back as the model's 20 joints at 60 Hz, long enough for
+	// every keytime, standing at the start.
+	io::BvhClip bvh = io::loadBvh(base + ".bvh");
+	EXPECT_EQ(bvh.joints.size(), 20u);
+	EXPECT_NEAR(bvh.frameTime, 1.0 / 60.0, 1e-6);
+	const double duration = bvh.frameTime * (bvh.frameCount - 1);
+	EXPECT_LE(j["keytimes"]["settled"].get<double>(), duration + 1e-6);
+	EXPECT_GT(bvh.frame(0)[1], 0.9); // pelvis height, m
 	// Bad options: one-line error, non-zero exit.
 	EXPECT_NE(std::system((std::string(DOPPEL_GEN_REACTIONS) + " --sizes 0 2> /dev/null").c_str()), 0);
 	EXPECT_NE(std::system((std::string(DOPPEL_GEN_REACTIONS) + " --out /nonexistent/x 2> /dev/null").c_str()), 0);

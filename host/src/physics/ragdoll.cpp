@@ -46,11 +46,11 @@ std::vector<Hinge> buildHinges()
 			     torque});
 	};
 	// Trunk and head: flexion (x), lateral bend (z), twist (y).
-	add(model::kAbdomen, 'x', X, -0.4, 0.9, 800, 50, 300);
-	add(model::kAbdomen, 'z', Z, -0.4, 0.4, 800, 50, 300);
+	add(model::kAbdomen, 'x', X, -0.4, 0.9, 400, 30, 300);
+	add(model::kAbdomen, 'z', Z, -0.4, 0.4, 400, 30, 300);
 	add(model::kAbdomen, 'y', Y, -0.5, 0.5, 500, 40, 200);
-	add(model::kChest, 'x', X, -0.3, 0.5, 600, 40, 250);
-	add(model::kChest, 'z', Z, -0.3, 0.3, 600, 40, 250);
+	add(model::kChest, 'x', X, -0.3, 0.5, 300, 20, 250);
+	add(model::kChest, 'z', Z, -0.3, 0.3, 300, 20, 250);
 	add(model::kChest, 'y', Y, -0.4, 0.4, 400, 30, 150);
 	add(model::kHead, 'x', X, -0.6, 0.8, 60, 5, 40);
 	add(model::kHead, 'z', Z, -0.5, 0.5, 60, 5, 40);
@@ -522,12 +522,29 @@ private:
 				d->ctrl[act_[i]] = stance_[i];
 			return;
 		}
-		// Upper body: hold the stance.
-		for (size_t i = 0; i < hs.size(); ++i)
-			if (hs[i].segment < model::kLThigh)
-				d->ctrl[act_[i]] = stance_[i];
 		const auto down = feetDown();
 		const Vec3 xcom = c + v * std::sqrt(legLength_ / kGravity);
+		// Upper body: the stance, with the arms thrown against a loss of
+		// balance: forward when the XcoM runs backwards (and back when it
+		// runs forwards), both raised sideways when it runs sideways.
+		{
+			const Vec3 e = xcom - c;
+			const double ez = e.x * std::sin(yaw) + e.z * std::cos(yaw);
+			const double ex = e.x * std::cos(yaw) - e.z * std::sin(yaw);
+			const double forward = afterImpact ? std::clamp(-opt_.armGain * ez, -0.6, 1.2) : 0.0;
+			const double raise = afterImpact ? std::clamp(opt_.armGain * std::abs(ex), 0.0, 1.0) : 0.0;
+			for (size_t i = 0; i < hs.size(); ++i) {
+				if (hs[i].segment >= model::kLThigh)
+					continue;
+				double target = stance_[i];
+				const bool left = hs[i].segment == model::kLUpperArm, right = hs[i].segment == model::kRUpperArm;
+				if ((left || right) && hs[i].axis.y != 0.0)
+					target += left ? -forward : forward; // the left arm swings forward about -Y
+				if ((left || right) && hs[i].axis.z != 0.0)
+					target += left ? raise : -raise;
+				d->ctrl[act_[i]] = std::clamp(target, hs[i].lo, hs[i].hi);
+			}
+		}
 		std::vector<P2> pts;
 		for (int f = 0; f < 2; ++f)
 			if (down[f])

@@ -18,8 +18,9 @@
 // standing pose, and both legs lean (hips against ankles, the pelvis level,
 // at most ankleLimit) so the extrapolated centre of mass (XcoM, Hof 2005:
 // CoM + v sqrt(l / g), l = the standing pelvis height) goes back over a
-// point 3 cm (for 1.75 m) in front of the ankles; the upper body and arms
-// give way passively (recover).
+// point 3 cm (for 1.75 m) in front of the ankles; the trunk gives way
+// passively and the arms swing forward, back or sideways against the XcoM's
+// lead (armGain, after the push only) (recover).
 // When the XcoM leaves the support polygon (convex hull of the soles in
 // contact) by more than stepMargin, one foot steps (the one off the floor,
 // else the one on the side the XcoM heads, a tie broken by the seed; later
@@ -83,6 +84,7 @@ struct ReactionOptions {
 	double swingTime = 0.25;     // s of a step's swing (the foot travels in the first 70 %)
 	double stepLead = 0.15;      // s added to the swing's remaining time when predicting the capture point
 	double stepBeyond = 0.05;    // m past the capture point the swing ankle aims
+	double armGain = 6.0;        // rad of arm swing per metre of XcoM lead (capped)
 	double ankleLimit = 0.08;    // rad, largest lean of the legs the balance servo asks for
 	double fallTilt = 0.8;       // rad of trunk tilt that starts a fall
 	double fallHeight = 0.7;     // fraction of the standing pelvis height

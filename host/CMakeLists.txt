@@ -25,6 +25,11 @@ doppel_add_library(io
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::solve doppel::model doppel::common nlohmann_json::nlohmann_json)
 
+doppel_add_library(physics
+  SOURCES src/physics/collision.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::model)
+
 doppel_add_library(fake
   SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
@@ -45,6 +50,8 @@ if(TARGET bench_solve)
   target_compile_definitions(bench_solve PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
+doppel_add_benchmark(bench_physics SOURCES bench/bench_physics.cpp LIBS doppel::physics)
+
 doppel_add_fuzzer(fuzz_bvh SOURCES fuzz/fuzz_bvh.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/bvh)
 doppel_add_fuzzer(fuzz_receiver SOURCES fuzz/fuzz_receiver.cpp LIBS doppel::io
@@ -53,4 +60,25 @@ doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS dopp
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/host/corpus_marker_jsonl)
 if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()
+
+# physics/ragdoll + doppel-gen-reactions: only with MuJoCo (libmujoco-dev).
+# Found by hand: Debian 12's mujocoConfig.cmake names an include folder
+# (libqhull_r) that the package does not install.
+find_library(MUJOCO_LIBRARY mujoco)
+find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+if(MUJOCO_LIBRARY AND MUJOCO_INCLUDE_DIR)
+  doppel_add_library(ragdoll
+    SOURCES src/physics/ragdoll.cpp
+    PUBLIC_INCLUDE ${HOST_SRC}
+    LIBS doppel::physics doppel::model
+    PRIVATE_LIBS ${MUJOCO_LIBRARY})
+  target_include_directories(doppel_ragdoll SYSTEM PRIVATE ${MUJOCO_INCLUDE_DIR})
+  add_executable(doppel-gen-reactions apps/doppel_gen_reactions.cpp)
+  target_link_libraries(doppel-gen-reactions PRIVATE doppel::ragdoll doppel::io doppel::model
+    nlohmann_json::nlohmann_json)
+  target_compile_definitions(doppel-gen-reactions PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  doppel_warnings(doppel-gen-reactions)
+else()
+  message(STATUS "MuJoCo not found: doppel-gen-reactions is not built (apt-get install libmujoco-dev)")
 endif()

@@ -5,6 +5,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Ceres REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(nlohmann_json REQUIRED)
+find_package(PNG REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 # pkg-config's apriltag.pc omits libapriltag-utils, which holds image_u8_*.
 find_library(APRILTAG_LIB apriltag REQUIRED)
@@ -24,7 +25,7 @@ doppel_add_library(calib
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/include
   LIBS ${OpenCV_LIBS} Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
        ${APRILTAG_LIB} ${APRILTAG_UTILS_LIB}
-  PRIVATE_LIBS PkgConfig::CAIRO doppel::common)
+  PRIVATE_LIBS PkgConfig::CAIRO doppel::common PNG::PNG)
 
 add_executable(doppel-calib apps/doppel_calib.cpp)
 target_link_libraries(doppel-calib PRIVATE doppel::calib)

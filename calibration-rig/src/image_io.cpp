@@ -3,7 +3,8 @@
 #include "doppel/calib/error.h"
 #include "doppel/calib_check.h"
 
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/core.hpp>
+#include <png.h>
 
 #include <algorithm>
 #include <cctype>
@@ -19,48 +20,72 @@ namespace doppel::calib
 namespace
 {
 
-// Width and height from a PNG's IHDR or a binary PGM's header, read before
-// decoding so that no file makes the decoder allocate for a huge image.
-// False when the header is neither.
-bool imageSize(const std::string &path, long &w, long &h)
+// Our own PGM and PNG (libpng's simplified API) readers rather than
+// cv::imread: the size is checked before anything is allocated, and a
+// broken file gives one error of ours instead of the decoder's own lines on
+// stderr.
+void checkSize(const std::string &path, long w, long h)
 {
-	std::ifstream f(path, std::ios::binary);
-	unsigned char b[24] = {};
-	f.read(reinterpret_cast<char *>(b), sizeof b);
-	static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-	if (f.gcount() == 24 && std::equal(png, png + 8, b)) {
-		auto be32 = [&](int o) {
-			return (long(b[o]) << 24) | (long(b[o + 1]) << 16) | (long(b[o + 2]) << 8) | long(b[o + 3]);
-		};
-		w = be32(16);
-		h = be32(20);
-		return true;
-	}
-	if (f.gcount() >= 2 && b[0] == 'P' && (b[1] == '5' || b[1] == '2')) {
-		f.clear();
-		f.seekg(2);
-		long v[2] = {-1, -1};
-		for (long &x : v) {
-			int c = f.get();
-			while (c == '#' || std::isspace(c)) {
-				if (c == '#')
-					while (c != '\n' && c != EOF)
-						c = f.get();
-				c = f.get();
-			}
-			if (!std::isdigit(c))
-				return false;
-			x = 0;
-			while (std::isdigit(c) && x < 1000000000) {
-				x = 10 * x + (c - '0');
-				c = f.get();
-			}
+	if (w < 1 || h < 1 || w > DOPPEL_CALIB_MAX_SIDE || h > DOPPEL_CALIB_MAX_SIDE)
+		throw Error(path + ": size " + std::to_string(w) + "x" + std::to_string(h) +
+		            " outside 1.." + std::to_string(DOPPEL_CALIB_MAX_SIDE) + " per side");
+}
+
+cv::Mat readPgm(const std::string &path, std::ifstream &f)
+{
+	f.seekg(2);
+	long v[3] = {-1, -1, -1}; // width, height, maxval
+	for (long &x : v) {
+		int c = f.get();
+		while (c == '#' || std::isspace(c)) {
+			if (c == '#')
+				while (c != '\n' && c != EOF)
+					c = f.get();
+			c = f.get();
 		}
-		w = v[0];
-		h = v[1];
-		return true;
+		if (!std::isdigit(c))
+			throw Error(path + ": bad PGM header");
+		x = 0;
+		while (std::isdigit(c) && x < 1000000000) {
+			x = 10 * x + (c - '0');
+			c = f.get();
+		}
 	}
-	return false;
+	checkSize(path, v[0], v[1]);
+	if (v[2] < 1 || v[2] > 65535)
+		throw Error(path + ": bad PGM header (maxval " + std::to_string(v[2]) + ")");
+	if (v[2] > 255)
+		throw Error(path + ": pixel depth: expected 8-bit, got 16-bit");
+	cv::Mat m(static_cast<int>(v[1]), static_cast<int>(v[0]), CV_8UC1);
+	const std::streamsize n = static_cast<std::streamsize>(m.total());
+	f.read(reinterpret_cast<char *>(m.data), n);
+	if (f.gcount() != n)
+		throw Error(path + ": PGM pixel data truncated (" + std::to_string(f.gcount()) + " of " +
+		            std::to_string(n) + " bytes)");
+	return m;
+}
+
+cv::Mat readPng(const std::string &path)
+{
+	png_image pi{};
+	pi.version = PNG_IMAGE_VERSION;
+	if (!png_image_begin_read_from_file(&pi, path.c_str()))
+		throw Error(path + ": not a readable PNG (" + pi.message + ")");
+	struct Free {
+		png_image *p;
+		~Free() { png_image_free(p); }
+	} guard{&pi};
+	checkSize(path, static_cast<long>(pi.width), static_cast<long>(pi.height));
+	if (pi.format & PNG_FORMAT_FLAG_LINEAR)
+		throw Error(path + ": pixel depth: expected 8-bit, got 16-bit");
+	if (PNG_IMAGE_SAMPLE_CHANNELS(pi.format) != 1)
+		throw Error(path + ": channels: expected 1 (grayscale), got " +
+		            std::to_string(PNG_IMAGE_SAMPLE_CHANNELS(pi.format)));
+	pi.format = PNG_FORMAT_GRAY;
+	cv::Mat m(static_cast<int>(pi.height), static_cast<int>(pi.width), CV_8UC1);
+	if (!png_image_finish_read(&pi, nullptr, m.data, static_cast<png_int_32>(m.step), nullptr))
+		throw Error(path + ": not a readable PNG (" + pi.message + ")");
+	return m;
 }
 
 } // namespace
@@ -72,22 +97,17 @@ cv::Mat loadGray(const std::string &path)
 		throw Error(path + ": is a directory, not an image");
 	if (!fs::is_regular_file(path, ec))
 		throw Error(path + ": image not found");
-	long w = 0, h = 0;
-	if (!imageSize(path, w, h))
-		throw Error(path + ": not a readable PGM or PNG image");
-	if (w < 1 || h < 1 || w > DOPPEL_CALIB_MAX_SIDE || h > DOPPEL_CALIB_MAX_SIDE)
-		throw Error(path + ": size " + std::to_string(w) + "x" + std::to_string(h) +
-		            " outside 1.." + std::to_string(DOPPEL_CALIB_MAX_SIDE) + " per side");
-	cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
-	if (m.empty())
-		throw Error(path + ": not a readable PGM or PNG image");
-	if (m.depth() != CV_8U)
-		throw Error(path + ": pixel depth: expected 8-bit, got " +
-		            std::to_string(8 * m.elemSize1()) + "-bit");
-	if (m.channels() != 1)
-		throw Error(path + ": channels: expected 1 (grayscale), got " +
-		            std::to_string(m.channels()));
-	return m;
+	std::ifstream f(path, std::ios::binary);
+	unsigned char sig[8] = {};
+	f.read(reinterpret_cast<char *>(sig), sizeof sig);
+	static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+	if (f.gcount() == 8 && std::equal(png, png + 8, sig))
+		return readPng(path);
+	if (f.gcount() >= 2 && sig[0] == 'P' && sig[1] == '5') {
+		f.clear();
+		return readPgm(path, f);
+	}
+	throw Error(path + ": not a readable PGM (P5) or PNG image");
 }
 
 std::vector<int> FrameFolder::frameNumbers() const

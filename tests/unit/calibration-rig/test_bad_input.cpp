@@ -113,7 +113,7 @@ TEST(CalibBadInput, FrameFolderProblems)
 	            {"000000.pgm: pixel depth: expected 8-bit, got 16-bit"});
 	std::ofstream(dir + "/cam0/000000.pgm", std::ios::trunc) << "garbage";
 	expectError([&] { loadGray(dir + "/cam0/000000.pgm"); },
-	            {"000000.pgm: not a readable PGM or PNG"});
+	            {"000000.pgm: not a readable PGM (P5) or PNG"});
 	fs::remove_all(dir);
 }
 

@@ -52,3 +52,11 @@ foreach(f calib markerset stripes)
     LIBS doppel::vision
     CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/${f})
 endforeach()
+
+# Hardware protocol codecs (pure C: no libusb, libgpiod or sockets): the
+# booth bus messages and the candump log format, the FLEX3/TrackIR-family
+# command and stripe tables, the sync-pulse schedule.
+doppel_add_library(hw
+  SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS doppel::vision m)

@@ -47,3 +47,17 @@ target_compile_definitions(firmware_tools_test PRIVATE
   DOPPEL_BLOBS="$<TARGET_FILE:doppel-blobs>"
   DOPPEL_RECON="$<TARGET_FILE:doppel-recon>"
   DOPPEL_SIM_BOOTH="$<TARGET_FILE:doppel-sim-booth>")
+
+# Hardware protocol codecs (doppel::hw): booth bus + DBC, candump logs.
+doppel_add_gtest(firmware_booth_bus_test
+  SOURCES test_booth_bus.cpp
+  LIBS doppel::hw
+  LABELS firmware
+  SANITIZED)
+target_compile_definitions(firmware_booth_bus_test PRIVATE
+  DOPPEL_BOOTH_DBC="${PROJECT_SOURCE_DIR}/firmware/doppel_booth.dbc")
+doppel_add_gtest(firmware_candump_test
+  SOURCES test_candump.cpp
+  LIBS doppel::hw
+  LABELS firmware
+  SANITIZED)

@@ -17,6 +17,21 @@ doppel_add_library(sim
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
   LIBS doppel::vision m)
 
+# Hardware abstraction: ops tables per device kind (cam, sync, bus), the
+# backend registry and the simulated twins. With DOPPEL_HW_BACKENDS (top
+# level option) the real backends are built too: each appends its sources to
+# DOPPEL_HAL_SOURCES, its libraries to DOPPEL_HAL_LIBS and DOPPEL_HAVE_<X>
+# (LIBUSB = flex3 cameras, GPIOD = sync/strobe, SOCKETCAN = booth bus) to
+# DOPPEL_HAL_DEFINES, which puts it in the list in src/hal/registry.c.
+set(DOPPEL_HAL_SOURCES src/hal/registry.c src/hal/cam.c src/hal/sync.c src/hal/bus.c)
+set(DOPPEL_HAL_LIBS doppel::vision doppel::sim m)
+set(DOPPEL_HAL_DEFINES "")
+doppel_add_library(hal
+  SOURCES ${DOPPEL_HAL_SOURCES}
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS ${DOPPEL_HAL_LIBS})
+target_compile_definitions(doppel_hal PRIVATE ${DOPPEL_HAL_DEFINES})
+
 # Command-line tools (I/O lives here, not in the libraries).
 add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c)
 target_include_directories(doppel_tools_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)

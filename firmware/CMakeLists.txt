@@ -17,6 +17,14 @@ doppel_add_library(sim
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
   LIBS doppel::vision m)
 
+# Hardware protocol codecs (pure C: no libusb, libgpiod or sockets): the
+# booth bus messages and the candump log format, the FLEX3/TrackIR-family
+# command and stripe tables, the sync-pulse schedule.
+doppel_add_library(hw
+  SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS doppel::vision m)
+
 # Hardware abstraction: ops tables per device kind (cam, sync, bus), the
 # backend registry and the simulated twins. With DOPPEL_HW_BACKENDS (top
 # level option) the real backends are built too: each appends its sources to
@@ -24,7 +32,7 @@ doppel_add_library(sim
 # (LIBUSB = flex3 cameras, GPIOD = sync/strobe, SOCKETCAN = booth bus) to
 # DOPPEL_HAL_DEFINES, which puts it in the list in src/hal/registry.c.
 set(DOPPEL_HAL_SOURCES src/hal/registry.c src/hal/cam.c src/hal/sync.c src/hal/bus.c)
-set(DOPPEL_HAL_LIBS doppel::vision doppel::sim m)
+set(DOPPEL_HAL_LIBS doppel::vision doppel::sim doppel::hw m)
 set(DOPPEL_HAL_DEFINES "")
 doppel_add_library(hal
   SOURCES ${DOPPEL_HAL_SOURCES}
@@ -67,11 +75,3 @@ foreach(f calib markerset stripes)
     LIBS doppel::vision
     CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/${f})
 endforeach()
-
-# Hardware protocol codecs (pure C: no libusb, libgpiod or sockets): the
-# booth bus messages and the candump log format, the FLEX3/TrackIR-family
-# command and stripe tables, the sync-pulse schedule.
-doppel_add_library(hw
-  SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c
-  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS doppel::vision m)

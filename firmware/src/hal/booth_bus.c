@@ -95,10 +95,10 @@ static int fail(int rc, char *err, size_t errlen, const char *fmt, ...)
 	return rc;
 }
 
-static uint64_t load_le64(const struct booth_frame *f)
+static uint64_t load_le64(const struct bus_frame *f)
 {
 	uint64_t v = 0;
-	for (int i = f->len - 1; i >= 0; i--)
+	for (int i = f->dlc - 1; i >= 0; i--)
 		v = (v << 8) | f->data[i];
 	return v;
 }
@@ -108,7 +108,7 @@ static uint64_t field_mask(unsigned length)
 	return length >= 64 ? ~0ull : ((1ull << length) - 1);
 }
 
-int booth_bus_pack(const struct booth_message *m, const double *values, struct booth_frame *out,
+int booth_bus_pack(const struct booth_message *m, const double *values, struct bus_frame *out,
 		   char *err, size_t errlen)
 {
 	uint64_t word = 0;
@@ -133,25 +133,25 @@ int booth_bus_pack(const struct booth_message *m, const double *values, struct b
 	}
 	memset(out, 0, sizeof(*out));
 	out->id = m->id;
-	out->len = m->dlc;
+	out->dlc = m->dlc;
 	for (unsigned i = 0; i < m->dlc; i++)
 		out->data[i] = (uint8_t)(word >> (8 * i));
 	return 0;
 }
 
-int booth_bus_unpack(const struct booth_message *m, const struct booth_frame *f, double *values,
+int booth_bus_unpack(const struct booth_message *m, const struct bus_frame *f, double *values,
 		     char *err, size_t errlen)
 {
 	uint64_t word, used = 0;
 
-	if (f->id != m->id || (f->flags & BOOTH_FRAME_EFF))
+	if (f->id != m->id || (f->flags & (BUS_FRAME_EXTENDED | BUS_FRAME_ERROR)))
 		return fail(-ENOMSG, err, errlen, "frame 0x%x is not %s", (unsigned)f->id, m->name);
-	if (f->flags & BOOTH_FRAME_RTR)
+	if (f->flags & BUS_FRAME_RTR)
 		return fail(-EBADMSG, err, errlen, "%s: remote request frame, data expected",
 			    m->name);
-	if (f->len != m->dlc)
+	if (f->dlc != m->dlc)
 		return fail(-EBADMSG, err, errlen, "%s: %u data bytes, expected %u", m->name,
-			    (unsigned)f->len, (unsigned)m->dlc);
+			    (unsigned)f->dlc, (unsigned)m->dlc);
 	word = load_le64(f);
 	for (size_t i = 0; i < m->nsignals; i++) {
 		const struct booth_signal *s = &m->signals[i];
@@ -171,14 +171,14 @@ int booth_bus_unpack(const struct booth_message *m, const struct booth_frame *f,
 	return 0;
 }
 
-int booth_bus_encode_heartbeat(const struct booth_heartbeat *h, struct booth_frame *out,
+int booth_bus_encode_heartbeat(const struct booth_heartbeat *h, struct bus_frame *out,
 			       char *err, size_t errlen)
 {
 	double v[] = {h->counter, h->state, h->uptime_s, h->proto_version};
 	return booth_bus_pack(booth_bus_message(BOOTH_MSG_HEARTBEAT), v, out, err, errlen);
 }
 
-int booth_bus_decode_heartbeat(const struct booth_frame *f, struct booth_heartbeat *out,
+int booth_bus_decode_heartbeat(const struct bus_frame *f, struct booth_heartbeat *out,
 			       char *err, size_t errlen)
 {
 	double v[4];
@@ -192,7 +192,7 @@ int booth_bus_decode_heartbeat(const struct booth_frame *f, struct booth_heartbe
 	return 0;
 }
 
-int booth_bus_encode_status(const struct booth_status *s, struct booth_frame *out, char *err,
+int booth_bus_encode_status(const struct booth_status *s, struct bus_frame *out, char *err,
 			    size_t errlen)
 {
 	/* fps and latency are measurements: round them to the 0.01 step
@@ -205,7 +205,7 @@ int booth_bus_encode_status(const struct booth_status *s, struct booth_frame *ou
 	return booth_bus_pack(booth_bus_message(BOOTH_MSG_STATUS), v, out, err, errlen);
 }
 
-int booth_bus_decode_status(const struct booth_frame *f, struct booth_status *out, char *err,
+int booth_bus_decode_status(const struct bus_frame *f, struct booth_status *out, char *err,
 			    size_t errlen)
 {
 	double v[8];
@@ -223,7 +223,7 @@ int booth_bus_decode_status(const struct booth_frame *f, struct booth_status *ou
 	return 0;
 }
 
-int booth_bus_encode_command(const struct booth_command *c, struct booth_frame *out, char *err,
+int booth_bus_encode_command(const struct booth_command *c, struct bus_frame *out, char *err,
 			     size_t errlen)
 {
 	double v[2];
@@ -251,15 +251,15 @@ int booth_bus_encode_command(const struct booth_command *c, struct booth_frame *
 	return booth_bus_pack(booth_bus_message(id), v, out, err, errlen);
 }
 
-int booth_bus_decode_command(const struct booth_frame *f, struct booth_command *out, char *err,
+int booth_bus_decode_command(const struct bus_frame *f, struct booth_command *out, char *err,
 			     size_t errlen)
 {
 	const struct booth_message *m;
 	double v[2];
 	int rc;
 
-	if (f->flags & BOOTH_FRAME_EFF)
-		return fail(-ENOMSG, err, errlen, "extended frame 0x%x is not a command",
+	if (f->flags & (BUS_FRAME_EXTENDED | BUS_FRAME_ERROR))
+		return fail(-ENOMSG, err, errlen, "extended or error frame 0x%x is not a command",
 			    (unsigned)f->id);
 	if (f->id != BOOTH_MSG_GAME && f->id != BOOTH_MSG_ILLUMINATOR &&
 	    f->id != BOOTH_MSG_TEST_PATTERN)

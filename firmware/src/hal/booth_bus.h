@@ -9,9 +9,9 @@
  * disagree. Signals are little-endian (Intel), unsigned, physical value =
  * raw * factor + offset.
  *
- * Pure: no I/O, no allocation. Transports (SocketCAN, the socketpair twin,
- * candump replay) move struct booth_frame values; they live in hal/linux
- * and hal/sim.
+ * Pure: no I/O, no allocation. Frames are hal/bus.h's struct bus_frame
+ * (t_ns is neither read nor written here); the transports that move them
+ * (SocketCAN, the socketpair twin, candump replay) are the bus.h backends.
  */
 #ifndef DOPPEL_HAL_BOOTH_BUS_H
 #define DOPPEL_HAL_BOOTH_BUS_H
@@ -20,23 +20,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "hal/bus.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
-
-/* One classic CAN frame as the transports carry it. id is 11 bits unless
- * BOOTH_FRAME_EFF is set (29 bits); len is 0..8. */
-enum booth_frame_flag {
-	BOOTH_FRAME_EFF = 1u << 0, /* extended (29-bit) identifier */
-	BOOTH_FRAME_RTR = 1u << 1, /* remote transmission request (no data) */
-};
-
-struct booth_frame {
-	uint32_t id;
-	uint8_t len;
-	uint8_t flags; /* enum booth_frame_flag */
-	uint8_t data[8];
-};
 
 /* Message identifiers (standard frames). */
 enum booth_msg_id {
@@ -158,27 +146,27 @@ const uint32_t *booth_bus_rx_ids(size_t *n);
  * if the frame is not this message, -EBADMSG for a wrong length, an RTR or
  * extended frame, set padding bits, or a value outside its range (err says
  * which). err may be NULL. */
-int booth_bus_pack(const struct booth_message *m, const double *values, struct booth_frame *out,
+int booth_bus_pack(const struct booth_message *m, const double *values, struct bus_frame *out,
 		   char *err, size_t errlen);
-int booth_bus_unpack(const struct booth_message *m, const struct booth_frame *f, double *values,
+int booth_bus_unpack(const struct booth_message *m, const struct bus_frame *f, double *values,
 		     char *err, size_t errlen);
 
 /* Box side. Encoders: 0 or -ERANGE (a field outside its range; err says
  * which). booth_bus_decode_command: 0, -ENOMSG if the frame is not a
  * command (ignore it), -EBADMSG if it is malformed (err says why). */
-int booth_bus_encode_heartbeat(const struct booth_heartbeat *h, struct booth_frame *out,
+int booth_bus_encode_heartbeat(const struct booth_heartbeat *h, struct bus_frame *out,
 			       char *err, size_t errlen);
-int booth_bus_encode_status(const struct booth_status *s, struct booth_frame *out, char *err,
+int booth_bus_encode_status(const struct booth_status *s, struct bus_frame *out, char *err,
 			    size_t errlen);
-int booth_bus_decode_command(const struct booth_frame *f, struct booth_command *out, char *err,
+int booth_bus_decode_command(const struct bus_frame *f, struct booth_command *out, char *err,
 			     size_t errlen);
 
 /* Booth-controller side (the sim peer, tools and tests). Same returns. */
-int booth_bus_encode_command(const struct booth_command *c, struct booth_frame *out, char *err,
+int booth_bus_encode_command(const struct booth_command *c, struct bus_frame *out, char *err,
 			     size_t errlen);
-int booth_bus_decode_heartbeat(const struct booth_frame *f, struct booth_heartbeat *out,
+int booth_bus_decode_heartbeat(const struct bus_frame *f, struct booth_heartbeat *out,
 			       char *err, size_t errlen);
-int booth_bus_decode_status(const struct booth_frame *f, struct booth_status *out, char *err,
+int booth_bus_decode_status(const struct bus_frame *f, struct booth_status *out, char *err,
 			    size_t errlen);
 
 /* Short text of a command for logs ("game start mode 2"); returns buf. */

@@ -119,7 +119,7 @@ int candump_parse(const char *line, struct candump_record *out, char *err, size_
 				return bad(err, errlen, (size_t)(id0 - line),
 					   "extended identifier 0x%x above 0x1fffffff",
 					   (unsigned)id);
-			r.frame.flags |= BOOTH_FRAME_EFF;
+			r.frame.flags |= BUS_FRAME_EXTENDED;
 		} else {
 			return bad(err, errlen, (size_t)(id0 - line),
 				   "identifier must have 3 (standard) or 8 (extended) hex digits, "
@@ -132,10 +132,10 @@ int candump_parse(const char *line, struct candump_record *out, char *err, size_
 	if (*p == '#')
 		return bad(err, errlen, (size_t)(p - line), "CAN FD frames are not supported");
 	if (*p == 'R' || *p == 'r') {
-		r.frame.flags |= BOOTH_FRAME_RTR;
+		r.frame.flags |= BUS_FRAME_RTR;
 		p++;
 		if (*p >= '0' && *p <= '8') {
-			r.frame.len = (uint8_t)(*p - '0');
+			r.frame.dlc = (uint8_t)(*p - '0');
 			p++;
 		}
 	} else {
@@ -150,10 +150,10 @@ int candump_parse(const char *line, struct candump_record *out, char *err, size_
 					   lo < 0 && hi >= 0 && is_end(p[1])
 						   ? "odd number of data hex digits"
 						   : "data is not hexadecimal");
-			if (r.frame.len == 8)
+			if (r.frame.dlc == 8)
 				return bad(err, errlen, (size_t)(p - line),
 					   "more than 8 data bytes");
-			r.frame.data[r.frame.len++] = (uint8_t)(hi << 4 | lo);
+			r.frame.data[r.frame.dlc++] = (uint8_t)(hi << 4 | lo);
 			p += 2;
 		}
 	}
@@ -171,33 +171,33 @@ int candump_parse(const char *line, struct candump_record *out, char *err, size_
 
 int candump_format(const struct candump_record *r, char *buf, size_t cap)
 {
-	const struct booth_frame *f = &r->frame;
+	const struct bus_frame *f = &r->frame;
 	size_t ilen = 0;
 	int n;
 
 	while (ilen <= CANDUMP_IFACE_MAX && r->iface[ilen])
 		ilen++;
-	if (ilen == 0 || ilen > CANDUMP_IFACE_MAX || f->len > 8)
+	if (ilen == 0 || ilen > CANDUMP_IFACE_MAX || f->dlc > 8)
 		return -EINVAL;
 	for (size_t i = 0; i < ilen; i++)
 		if (r->iface[i] <= ' ' || r->iface[i] >= 127)
 			return -EINVAL;
-	if ((f->flags & BOOTH_FRAME_EFF) ? f->id > 0x1fffffffu : f->id > 0x7ffu)
+	if ((f->flags & BUS_FRAME_EXTENDED) ? f->id > 0x1fffffffu : f->id > 0x7ffu)
 		return -EINVAL;
 	n = snprintf(buf, cap, "(%llu.%06llu) %s %0*X#",
 		     (unsigned long long)(r->t_ns / 1000000000ull),
 		     (unsigned long long)(r->t_ns % 1000000000ull / 1000ull), r->iface,
-		     (f->flags & BOOTH_FRAME_EFF) ? 8 : 3, (unsigned)f->id);
+		     (f->flags & BUS_FRAME_EXTENDED) ? 8 : 3, (unsigned)f->id);
 	if (n < 0 || (size_t)n >= cap)
 		return -ENOSPC;
-	if (f->flags & BOOTH_FRAME_RTR) {
-		int m = f->len ? snprintf(buf + n, cap - (size_t)n, "R%u\n", (unsigned)f->len)
+	if (f->flags & BUS_FRAME_RTR) {
+		int m = f->dlc ? snprintf(buf + n, cap - (size_t)n, "R%u\n", (unsigned)f->dlc)
 			       : snprintf(buf + n, cap - (size_t)n, "R\n");
 		if (m < 0 || (size_t)m >= cap - (size_t)n)
 			return -ENOSPC;
 		return n + m;
 	}
-	for (unsigned i = 0; i < f->len; i++) {
+	for (unsigned i = 0; i < f->dlc; i++) {
 		if ((size_t)n + 3 > cap)
 			return -ENOSPC;
 		snprintf(buf + n, 3, "%02X", (unsigned)f->data[i]);

@@ -31,7 +31,7 @@ extern "C" {
 struct candump_record {
 	uint64_t t_ns; /* timestamp, nanoseconds (of the log's clock) */
 	char iface[CANDUMP_IFACE_MAX + 1];
-	struct booth_frame frame;
+	struct bus_frame frame;
 };
 
 /* Parses one line (without or with its trailing newline). Returns 1 for a

@@ -160,9 +160,9 @@ TEST(BoothBus, TableMatchesDbc)
 	}
 }
 
-std::vector<uint8_t> bytes(const booth_frame &f)
+std::vector<uint8_t> bytes(const bus_frame &f)
 {
-	return std::vector<uint8_t>(f.data, f.data + f.len);
+	return std::vector<uint8_t>(f.data, f.data + f.dlc);
 }
 
 // Byte layouts worked out by hand from the DBC (not from the packer).
@@ -177,7 +177,7 @@ TEST(BoothBus, StatusLayout)
 	s.markers = 13;
 	s.drops = 2;
 	s.latency_p99_ms = 0.42;     // 42 = 0x002a
-	booth_frame f;
+	bus_frame f;
 	char err[128];
 	ASSERT_EQ(booth_bus_encode_status(&s, &f, err, sizeof(err)), 0) << err;
 	EXPECT_EQ(f.id, 0x101u);
@@ -198,7 +198,7 @@ TEST(BoothBus, HeartbeatLayout)
 	h.state = BOOTH_BOX_IN_GAME;
 	h.uptime_s = 0x01020304;
 	h.proto_version = BOOTH_BUS_PROTO_VERSION;
-	booth_frame f;
+	bus_frame f;
 	ASSERT_EQ(booth_bus_encode_heartbeat(&h, &f, nullptr, 0), 0);
 	EXPECT_EQ(f.id, 0x100u);
 	EXPECT_EQ(bytes(f), (std::vector<uint8_t>{0xfe, 0x02, 0x04, 0x03, 0x02, 0x01, 0x01}));
@@ -237,9 +237,9 @@ TEST(BoothBus, DecodeCommands)
 {
 	for (const auto &c : cmd_cases) {
 		SCOPED_TRACE(c.legend);
-		booth_frame f{};
+		bus_frame f{};
 		f.id = c.id;
-		f.len = (uint8_t)c.data.size();
+		f.dlc = (uint8_t)c.data.size();
 		std::memcpy(f.data, c.data.data(), c.data.size());
 		booth_command cmd{};
 		char err[128] = "";
@@ -265,7 +265,7 @@ TEST(BoothBus, DecodeCommands)
 			break;
 		}
 		// And back: the same bytes.
-		booth_frame g;
+		bus_frame g;
 		ASSERT_EQ(booth_bus_encode_command(&cmd, &g, err, sizeof(err)), 0) << err;
 		EXPECT_EQ(g.id, f.id);
 		EXPECT_EQ(bytes(g), c.data);
@@ -274,16 +274,16 @@ TEST(BoothBus, DecodeCommands)
 
 TEST(BoothBus, RejectsFrameKinds)
 {
-	booth_frame f{};
+	bus_frame f{};
 	f.id = 0x201;
-	f.len = 2;
+	f.dlc = 2;
 	f.data[0] = 10;
 	booth_command cmd;
 	char err[128];
-	f.flags = BOOTH_FRAME_RTR;
+	f.flags = BUS_FRAME_RTR;
 	EXPECT_EQ(booth_bus_decode_command(&f, &cmd, err, sizeof(err)), -EBADMSG);
 	EXPECT_NE(std::strstr(err, "remote"), nullptr) << err;
-	f.flags = BOOTH_FRAME_EFF; // 0x201 as a 29-bit id is another message
+	f.flags = BUS_FRAME_EXTENDED; // 0x201 as a 29-bit id is another message
 	EXPECT_EQ(booth_bus_decode_command(&f, &cmd, err, sizeof(err)), -ENOMSG);
 }
 
@@ -304,9 +304,9 @@ TEST(BoothBus, ReservedBitsRejected)
 	// A synthetic message with padding, through the generic unpacker.
 	static const booth_signal sig[] = {{"a", 0, 4, 1, 0, 0, 15, "", nullptr, 0}};
 	booth_message m{0x123, "T", 1, "X", sig, 1};
-	booth_frame f{};
+	bus_frame f{};
 	f.id = 0x123;
-	f.len = 1;
+	f.dlc = 1;
 	f.data[0] = 0x15;
 	double v;
 	char err[128];
@@ -320,7 +320,7 @@ TEST(BoothBus, ReservedBitsRejected)
 TEST(BoothBus, EncodeRangeErrors)
 {
 	char err[128];
-	booth_frame f;
+	bus_frame f;
 	booth_status s{};
 	s.cameras_total = 9;
 	EXPECT_EQ(booth_bus_encode_status(&s, &f, err, sizeof(err)), -ERANGE);

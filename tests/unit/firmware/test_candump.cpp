@@ -33,10 +33,10 @@ const Good good[] = {
 	{"8 bytes, lower-case hex", "(12.5) booth 201#0102030405060708", 12500000000ull, "booth", 0x201,
 	 0, 8, {1, 2, 3, 4, 5, 6, 7, 8}},
 	{"extended id", "(1.000000) can1 1FFFFFFF#00", 1000000000ull, "can1", 0x1fffffff,
-	 BOOTH_FRAME_EFF, 1, {0}},
-	{"remote request", "(2.000000) can0 200#R", 2000000000ull, "can0", 0x200, BOOTH_FRAME_RTR, 0, {}},
+	 BUS_FRAME_EXTENDED, 1, {0}},
+	{"remote request", "(2.000000) can0 200#R", 2000000000ull, "can0", 0x200, BUS_FRAME_RTR, 0, {}},
 	{"remote request with length", "(2.000000) can0 200#R2", 2000000000ull, "can0", 0x200,
-	 BOOTH_FRAME_RTR, 2, {}},
+	 BUS_FRAME_RTR, 2, {}},
 	{"nanosecond timestamp, CRLF", "(3.123456789) can0 100#AA\r\n", 3123456789ull, "can0", 0x100, 0,
 	 1, {0xaa}},
 	{"dotted data (cansend style)", "(4.0) can0 101#11.22.33", 4000000000ull, "can0", 0x101, 0, 3,
@@ -78,9 +78,9 @@ TEST(Candump, GoodLines)
 		EXPECT_STREQ(r.iface, g.iface);
 		EXPECT_EQ(r.frame.id, g.id);
 		EXPECT_EQ(r.frame.flags, g.flags);
-		ASSERT_EQ(r.frame.len, g.len);
-		if (!(g.flags & BOOTH_FRAME_RTR)) {
-			EXPECT_EQ(std::memcmp(r.frame.data, g.data, g.len), 0);
+		ASSERT_EQ(r.frame.dlc, g.dlc);
+		if (!(g.flags & BUS_FRAME_RTR)) {
+			EXPECT_EQ(std::memcmp(r.frame.data, g.data, g.dlc), 0);
 		}
 		// Format and parse again: the same record (timestamps to the µs).
 		char line[CANDUMP_LINE_MAX];
@@ -92,8 +92,8 @@ TEST(Candump, GoodLines)
 		EXPECT_EQ(r2.t_ns, r.t_ns / 1000 * 1000);
 		EXPECT_EQ(r2.frame.id, r.frame.id);
 		EXPECT_EQ(r2.frame.flags, r.frame.flags);
-		EXPECT_EQ(r2.frame.len, r.frame.len);
-		EXPECT_EQ(std::memcmp(r2.frame.data, r.frame.data, r.frame.len), 0);
+		EXPECT_EQ(r2.frame.dlc, r.frame.dlc);
+		EXPECT_EQ(std::memcmp(r2.frame.data, r.frame.data, r.frame.dlc), 0);
 	}
 }
 
@@ -103,7 +103,7 @@ TEST(Candump, FormatIsCandumpL)
 	r.t_ns = 1436509052249713123ull;
 	std::strcpy(r.iface, "can0");
 	r.frame.id = 0x44;
-	r.frame.len = 5;
+	r.frame.dlc = 5;
 	const uint8_t d[] = {0x2a, 0x36, 0x6c, 0x2b, 0xba};
 	std::memcpy(r.frame.data, d, 5);
 	char line[CANDUMP_LINE_MAX];
@@ -206,7 +206,7 @@ TEST(Candump, WriterIsAtomic)
 	candump_record r{};
 	std::strcpy(r.iface, "can0");
 	r.frame.id = 0x101;
-	r.frame.len = 2;
+	r.frame.dlc = 2;
 	for (int i = 0; i < 3; i++) {
 		r.t_ns = 1000000000ull * (uint64_t)i;
 		ASSERT_EQ(candump_writer_write(w, &r), 0);

@@ -78,9 +78,9 @@ TEST(Candump, GoodLines)
 		EXPECT_STREQ(r.iface, g.iface);
 		EXPECT_EQ(r.frame.id, g.id);
 		EXPECT_EQ(r.frame.flags, g.flags);
-		ASSERT_EQ(r.frame.dlc, g.dlc);
+		ASSERT_EQ(r.frame.dlc, g.len);
 		if (!(g.flags & BUS_FRAME_RTR)) {
-			EXPECT_EQ(std::memcmp(r.frame.data, g.data, g.dlc), 0);
+			EXPECT_EQ(std::memcmp(r.frame.data, g.data, g.len), 0);
 		}
 		// Format and parse again: the same record (timestamps to the µs).
 		char line[CANDUMP_LINE_MAX];

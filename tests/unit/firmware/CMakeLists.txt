@@ -61,3 +61,8 @@ doppel_add_gtest(firmware_candump_test
   LIBS doppel::hw
   LABELS firmware
   SANITIZED)
+doppel_add_gtest(firmware_flex3_proto_test
+  SOURCES test_flex3_proto.cpp
+  LIBS doppel::hw doppel::vision
+  LABELS firmware
+  SANITIZED)

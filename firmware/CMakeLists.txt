@@ -21,7 +21,7 @@ doppel_add_library(sim
 # booth bus messages and the candump log format, the FLEX3/TrackIR-family
 # command and stripe tables, the sync-pulse schedule.
 doppel_add_library(hw
-  SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c src/hal/flex3_proto.c
+  SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c src/hal/flex3_proto.c src/hal/sync_sched.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
   LIBS doppel::vision m)
 

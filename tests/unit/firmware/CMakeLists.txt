@@ -66,3 +66,7 @@ doppel_add_gtest(firmware_flex3_proto_test
   LIBS doppel::hw doppel::vision
   LABELS firmware
   SANITIZED)
+doppel_add_gtest(firmware_sync_sched_test
+  SOURCES test_sync_sched.cpp
+  LIBS doppel::hw
+  LABELS firmware)

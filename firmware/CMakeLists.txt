@@ -34,6 +34,32 @@ doppel_add_library(hw
 set(DOPPEL_HAL_SOURCES src/hal/registry.c src/hal/cam.c src/hal/sync.c src/hal/bus.c)
 set(DOPPEL_HAL_LIBS doppel::vision doppel::sim doppel::hw m)
 set(DOPPEL_HAL_DEFINES "")
+find_package(Threads REQUIRED)
+# The booth bus's twin (socketpair, candump replay) and the candump
+# recorder: no hardware, always built.
+doppel_add_library(hal_bus_sim
+  SOURCES src/hal/sim/bus_sim.c src/hal/bus_record.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS doppel::hw Threads::Threads)
+list(APPEND DOPPEL_HAL_LIBS doppel::hal_bus_sim)
+list(APPEND DOPPEL_HAL_DEFINES DOPPEL_HAVE_BUS_SIM)
+# sd_notify for the systemd unit (no libsystemd: one datagram).
+doppel_add_library(notify
+  SOURCES src/hal/linux/notify.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The real backends: flex3 cameras (libusb), gpiod sync/strobe (libgpiod
+# 1.6), SocketCAN booth bus (kernel headers only).
+if(DOPPEL_HW_BACKENDS)
+  pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+  pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
+  pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+  doppel_add_library(hal_linux
+    SOURCES src/hal/linux/bus_socketcan.c
+    PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+    LIBS doppel::hw PkgConfig::LIBUSB PkgConfig::GPIOD PkgConfig::SODIUM Threads::Threads)
+  list(APPEND DOPPEL_HAL_LIBS doppel::hal_linux)
+  list(APPEND DOPPEL_HAL_DEFINES DOPPEL_HAVE_SOCKETCAN)
+endif()
 doppel_add_library(hal
   SOURCES ${DOPPEL_HAL_SOURCES}
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src

@@ -70,3 +70,18 @@ doppel_add_gtest(firmware_sync_sched_test
   SOURCES test_sync_sched.cpp
   LIBS doppel::hw
   LABELS firmware)
+doppel_add_gtest(firmware_bus_sim_test
+  SOURCES test_bus_sim.cpp
+  LIBS doppel::hal_bus_sim doppel::hw
+  LABELS firmware)
+doppel_add_c_test(firmware_notify_test
+  SOURCES test_notify.c
+  LIBS doppel::notify
+  LABELS firmware)
+if(TARGET doppel_hal_linux)
+  # Needs AF_CAN and a vcan0 interface; skips (77) without them.
+  doppel_add_c_test(firmware_bus_socketcan_test
+    SOURCES test_bus_socketcan.c
+    LIBS doppel::hal_linux doppel::hw
+    LABELS firmware)
+endif()

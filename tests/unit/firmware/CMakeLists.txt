@@ -84,4 +84,10 @@ if(TARGET doppel_hal_linux)
     SOURCES test_bus_socketcan.c
     LIBS doppel::hal_linux doppel::hw
     LABELS firmware)
+  # Configuration errors always; the master on a real chip only when
+  # DOPPEL_GPIO_CHIP/DOPPEL_GPIO_SYNC_LINE name a free line (else 77).
+  doppel_add_c_test(firmware_sync_gpiod_test
+    SOURCES test_sync_gpiod.c
+    LIBS doppel::hal_linux doppel::hw
+    LABELS firmware)
 endif()

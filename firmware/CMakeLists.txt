@@ -55,10 +55,11 @@ if(DOPPEL_HW_BACKENDS)
   pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
   doppel_add_library(hal_linux
     SOURCES src/hal/linux/bus_socketcan.c src/hal/linux/sync_gpiod.c
+            src/hal/linux/cam_flex3.c src/hal/linux/flex3_firmware.c
     PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
     LIBS doppel::hw PkgConfig::LIBUSB PkgConfig::GPIOD PkgConfig::SODIUM Threads::Threads)
   list(APPEND DOPPEL_HAL_LIBS doppel::hal_linux)
-  list(APPEND DOPPEL_HAL_DEFINES DOPPEL_HAVE_SOCKETCAN DOPPEL_HAVE_GPIOD)
+  list(APPEND DOPPEL_HAL_DEFINES DOPPEL_HAVE_SOCKETCAN DOPPEL_HAVE_GPIOD DOPPEL_HAVE_LIBUSB)
 endif()
 doppel_add_library(hal
   SOURCES ${DOPPEL_HAL_SOURCES}

@@ -90,4 +90,13 @@ if(TARGET doppel_hal_linux)
     SOURCES test_sync_gpiod.c
     LIBS doppel::hal_linux doppel::hw
     LABELS firmware)
+  doppel_add_gtest(firmware_flex3_firmware_test
+    SOURCES test_flex3_firmware.cpp
+    LIBS doppel::hal_linux doppel::hw
+    LABELS firmware)
+  # Real cameras only; skips (77) without a 0x131d USB device.
+  doppel_add_c_test(firmware_cam_flex3_test
+    SOURCES test_cam_flex3.c
+    LIBS doppel::hal_linux doppel::hw
+    LABELS firmware)
 endif()

@@ -23,14 +23,31 @@ doppel_add_library(sim
 # DOPPEL_HAL_SOURCES, its libraries to DOPPEL_HAL_LIBS and DOPPEL_HAVE_<X>
 # (LIBUSB = flex3 cameras, GPIOD = sync/strobe, SOCKETCAN = booth bus) to
 # DOPPEL_HAL_DEFINES, which puts it in the list in src/hal/registry.c.
-set(DOPPEL_HAL_SOURCES src/hal/registry.c src/hal/cam.c src/hal/sync.c src/hal/bus.c)
-set(DOPPEL_HAL_LIBS doppel::vision doppel::sim m)
+set(DOPPEL_HAL_SOURCES src/hal/registry.c src/hal/cam.c src/hal/sync.c src/hal/bus.c
+  src/hal/cam_sim.c src/hal/cam_images.c src/hal/sync_sim.c)
+set(DOPPEL_HAL_LIBS doppel::vision doppel::sim doppel_tools_common Threads::Threads m)
+find_package(Threads REQUIRED)
 set(DOPPEL_HAL_DEFINES "")
 doppel_add_library(hal
   SOURCES ${DOPPEL_HAL_SOURCES}
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
   LIBS ${DOPPEL_HAL_LIBS})
-target_compile_definitions(doppel_hal PRIVATE ${DOPPEL_HAL_DEFINES})
+target_compile_definitions(doppel_hal PRIVATE ${DOPPEL_HAL_DEFINES} _GNU_SOURCE)
+
+# The daemon: its pure core (assembler, config, core, control, recording)
+# and the main loop (daemon.c), as a library so the latency benchmark can
+# run it in-process; doppel-capd is main() around it.
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+doppel_add_library(capd
+  SOURCES src/app/assembler.c src/app/config.c src/app/core.c src/app/control.c src/app/recording.c
+          src/app/session.c src/app/log.c src/app/daemon.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS doppel::hal doppel::vision doppel::common PkgConfig::INIH PkgConfig::SODIUM PkgConfig::CJSON)
+target_compile_definitions(doppel_capd PRIVATE _GNU_SOURCE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_executable(doppel-capd apps/doppel_capd.c)
+target_link_libraries(doppel-capd PRIVATE doppel::capd)
+doppel_warnings(doppel-capd)
 
 # Command-line tools (I/O lives here, not in the libraries).
 add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c)

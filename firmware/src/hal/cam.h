@@ -1,5 +1,6 @@
 /* cam.h - camera backends: one const ops table per backend kind (sim, images,
- * replay, flex3), chosen by name through hal/registry.h.
+ * flex3), chosen by name through hal/registry.h. (Replaying a recording is
+ * the daemon's replay mode, which feeds the core from the file.)
  *
  * One backend instance (struct cam_dev) drives all the cameras of the rig;
  * cameras are numbered 0..count-1 in calibration order. The daemon's core is
@@ -107,14 +108,14 @@ struct cam_config {
 	int exposure_us;
 	int threshold;
 	enum cam_payload payload;      /* preferred payload */
-	char source[CAM_OPTION_MAX];   /* images: frame folder; replay: recording file;
-	                                  flex3: firmware file */
+	char source[CAM_OPTION_MAX];   /* images: frame folder; flex3: firmware file */
 	char script[64];               /* sim: performer script name */
 	double cadence_hz;             /* sim: walking cadence */
 	uint64_t seed;                 /* sim: noise seed */
 	int strays;                    /* sim: stray reflections per camera */
-	int loop;                      /* images/replay: start over at the end */
+	int loop;                      /* images: start over at the end */
 	char markerset[CAM_OPTION_MAX];/* sim: marker-set file the performer wears */
+	char faults[CAM_OPTION_MAX];   /* sim: injected faults (hal/cam_sim.h) */
 };
 
 struct cam_ops;
@@ -125,7 +126,7 @@ struct cam_dev {
 };
 
 struct cam_ops {
-	const char *name;        /* "sim", "images", "replay", "flex3" */
+	const char *name;        /* "sim", "images", "flex3" */
 	const char *description; /* one line for --help */
 	/* Opens the cameras. On failure *out is untouched and err (if not NULL,
 	 * errlen bytes) holds a one-line reason. */
@@ -140,7 +141,8 @@ struct cam_ops {
 	 * if the core should call dispatch() on every loop turn. */
 	int (*poll_fd)(struct cam_dev *dev);
 	/* Hands every ready frame to fn, in the core's thread. Returns the
-	 * number of frames delivered or -errno. */
+	 * number of frames delivered or -errno; -ENODATA when a finite source
+	 * (a frame folder) has nothing more to play. */
 	int (*dispatch)(struct cam_dev *dev, cam_deliver_fn fn, void *ctx);
 	/* Optional (NULL for hardware-triggered cameras): a sync pulse
 	 * happened; a software-triggered backend makes the frames of that

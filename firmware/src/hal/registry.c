@@ -9,7 +9,6 @@
 static const struct cam_ops *const cams[] = {
 	&cam_sim_ops,
 	&cam_images_ops,
-	&cam_replay_ops,
 #ifdef DOPPEL_HAVE_LIBUSB
 	&cam_flex3_ops,
 #endif

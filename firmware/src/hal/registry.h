@@ -31,7 +31,6 @@ const char *registry_names(const char *kind, char *buf, size_t len);
 /* The backends (defined in their own files). */
 extern const struct cam_ops cam_sim_ops;
 extern const struct cam_ops cam_images_ops;
-extern const struct cam_ops cam_replay_ops;
 extern const struct cam_ops cam_flex3_ops;
 extern const struct sync_ops sync_sim_ops;
 extern const struct sync_ops sync_gpiod_ops;

@@ -36,6 +36,31 @@ struct performer_frame {
  * booth13 clusters or singles. */
 int performer_eval(const struct markerset *ms, double t, double peak, struct performer_frame *f);
 
+/* Named scripts. PERFORMER_PERFORM is the 60 s performance above (the one
+ * the labelling test and the scripted events belong to). */
+enum performer_script {
+	PERFORMER_PERFORM = 0, /* sway, turns, hands waving and crossing, stepping */
+	PERFORMER_IDLE,        /* standing still, breathing, arms at the sides */
+	PERFORMER_PUNCHES,     /* guard up, alternating punches every 0.8 s */
+	PERFORMER_WALK,        /* walking in place at a set cadence */
+	PERFORMER_TURN,        /* turning on the spot to +-80 degrees, 8 s period */
+	PERFORMER_DODGE,       /* a sideways duck every 3 s, alternating sides */
+	PERFORMER_STEP,        /* stepping around a 0.6 x 0.5 m loop in 10 s */
+	PERFORMER_SCRIPT_COUNT
+};
+
+/* The script called name ("walk"), or -1. */
+int performer_script_find(const char *name);
+/* The name of a script, or NULL. */
+const char *performer_script_name(int script);
+/* "perform, idle, ..." for messages. */
+const char *performer_script_names(void);
+
+/* performer_eval for any script; cadence_hz (steps per second, 0..5] is
+ * used by PERFORMER_WALK. 0 or -EINVAL (bad script, cadence or ms). */
+int performer_eval_script(const struct markerset *ms, int script, double cadence_hz, double t, double peak,
+			  struct performer_frame *f);
+
 /* The synthetic booth: three 640x480 cameras with ~46 degree HFOV, 2.5 to
  * 3.3 m from the centre of the capture area, behind and beside the player,
  * with mild barrel distortion. Fills cams[0..2]; returns 3. */

@@ -80,7 +80,13 @@ const struct camera *sim_booth_cameras(const struct sim_booth *b)
 int sim_booth_render(struct sim_booth *b, double t, uint8_t *const *frames,
 		     struct performer_frame *truth, int *views)
 {
-	int rc = performer_eval(&b->ms, t, b->p.peak, truth);
+	return sim_booth_render_script(b, PERFORMER_PERFORM, 1.8, t, frames, truth, views);
+}
+
+int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, double t,
+			    uint8_t *const *frames, struct performer_frame *truth, int *views)
+{
+	int rc = performer_eval_script(&b->ms, script, cadence_hz, t, b->p.peak, truth);
 
 	if (rc)
 		return rc;

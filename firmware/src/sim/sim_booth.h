@@ -40,6 +40,12 @@ const struct camera *sim_booth_cameras(const struct sim_booth *b);
 int sim_booth_render(struct sim_booth *b, double t, uint8_t *const *frames,
 		     struct performer_frame *truth, int *views);
 
+/* The same for a named script (enum performer_script) at cadence_hz (the
+ * walk script's steps per second). The scripted events apply only if the
+ * params ask for them. 0 or -EINVAL. */
+int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, double t,
+			    uint8_t *const *frames, struct performer_frame *truth, int *views);
+
 /* Renders an empty booth (no performer; stray reflections and noise only),
  * as a camera sees it before the session: the frames to learn background
  * masks from. 0 or -EINVAL. */

@@ -184,6 +184,14 @@ int blob_extractor_create(struct blob_extractor **out, const struct blob_params 
 	return 0;
 }
 
+int blob_extractor_set_threshold(struct blob_extractor *ex, int threshold)
+{
+	if (threshold < 1 || threshold > 254)
+		return -EINVAL;
+	ex->p.threshold = (uint8_t)threshold;
+	return 0;
+}
+
 void blob_extractor_destroy(struct blob_extractor *ex)
 {
 	if (!ex)

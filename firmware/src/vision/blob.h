@@ -114,6 +114,9 @@ void blob_extractor_destroy(struct blob_extractor *ex);
 int blob_extract(struct blob_extractor *ex, const uint8_t *img, size_t stride,
 		 const struct blob_mask *mask, struct blob *out, size_t cap);
 
+/* Changes the threshold of later extractions (1..254). 0 or -EINVAL. */
+int blob_extractor_set_threshold(struct blob_extractor *ex, int threshold);
+
 /* Same, from stripes sorted by y then x0 (as cameras send them). Returns the
  * blob count, -EINVAL if a stripe is outside the frame, empty, overlapping or
  * out of order, or -ENOBUFS if there are more than max_runs stripes. */

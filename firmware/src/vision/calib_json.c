@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -149,13 +150,8 @@ int calib_json_load(const char *path, struct calib *out, char *err, size_t errle
 	return rc;
 }
 
-int calib_json_save(const char *path, const struct calib *c)
+int calib_json_write(FILE *f, const struct calib *c)
 {
-	FILE *f = fopen(path, "w");
-	int rc = 0;
-
-	if (!f)
-		return -errno;
 	fprintf(f, "{ \"format\": \"doppel-calibration\", \"version\": 1,\n  \"cameras\": [\n");
 	for (int i = 0; i < c->ncams; i++) {
 		const struct camera *k = &c->cams[i];
@@ -185,9 +181,35 @@ int calib_json_save(const char *path, const struct calib *c)
 		fprintf(f, "], \"rms_px\": %.17g }%s\n", k->rms_px, i + 1 < c->ncams ? "," : "");
 	}
 	fprintf(f, "  ] }\n");
-	if (ferror(f))
-		rc = -EIO;
+	return ferror(f) ? -EIO : 0;
+}
+
+int calib_json_save(const char *path, const struct calib *c)
+{
+	/* Atomic: a temporary file in the same folder, renamed into place. */
+	size_t n = strlen(path);
+	char *tmp = malloc(n + 16);
+	FILE *f;
+	int rc;
+
+	if (!tmp)
+		return -ENOMEM;
+	snprintf(tmp, n + 16, "%s.tmp%ld", path, (long)getpid());
+	f = fopen(tmp, "w");
+	if (!f) {
+		rc = -errno;
+		free(tmp);
+		return rc;
+	}
+	rc = calib_json_write(f, c);
+	if (fflush(f) != 0 && !rc)
+		rc = -errno;
 	if (fclose(f) != 0 && !rc)
 		rc = -errno;
+	if (!rc && rename(tmp, path) != 0)
+		rc = -errno;
+	if (rc)
+		remove(tmp);
+	free(tmp);
 	return rc;
 }

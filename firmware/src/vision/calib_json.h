@@ -10,6 +10,7 @@
 #define DOPPEL_VISION_CALIB_JSON_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "vision/camera.h"
 
@@ -33,7 +34,12 @@ int calib_json_parse(const char *text, size_t len, const char *name, struct cali
  * err) or -EINVAL. */
 int calib_json_load(const char *path, struct calib *out, char *err, size_t errlen);
 
-/* Writes a calibration.json for the cameras. 0 or -errno. */
+/* Writes calibration JSON for the cameras to f (doubles to 17 digits, so
+ * they read back exactly). 0 or -EIO. */
+int calib_json_write(FILE *f, const struct calib *c);
+
+/* Writes a calibration.json for the cameras, atomically (a temporary file
+ * in the same folder, renamed into place). 0 or -errno. */
 int calib_json_save(const char *path, const struct calib *c);
 
 #ifdef __cplusplus

@@ -88,3 +88,37 @@ int pipeline_process(struct pipeline *pl, const uint8_t *const *frames, const si
 	out->npoints = recon_run(pl->rc, bl, nb, out->points, PIPELINE_MAX_POINTS);
 	return track_update(pl->tk, dt, out->points, out->npoints, &out->track);
 }
+
+int pipeline_process_input(struct pipeline *pl, const struct pipeline_input *in, double dt,
+			   struct pipeline_result *out)
+{
+	const struct blob *bl[RECON_MAX_CAMERAS];
+	int nb[RECON_MAX_CAMERAS];
+
+	if (!(dt > 0))
+		return -EINVAL;
+	out->ncams = pl->ncams;
+	for (int c = 0; c < pl->ncams; c++) {
+		int n = 0;
+		if (in[c].pixels)
+			n = blob_extract(pl->ex[c], in[c].pixels, in[c].stride, pl->mask[c], out->blobs[c],
+					 PIPELINE_MAX_BLOBS);
+		else if (in[c].stripes || in[c].nstripes)
+			n = blob_extract_stripes(pl->ex[c], in[c].stripes, in[c].nstripes, out->blobs[c],
+						 PIPELINE_MAX_BLOBS);
+		out->nblobs[c] = n;
+		bl[c] = out->blobs[c];
+		nb[c] = n > 0 ? n : 0;
+	}
+	out->npoints = recon_run(pl->rc, bl, nb, out->points, PIPELINE_MAX_POINTS);
+	return track_update(pl->tk, dt, out->points, out->npoints, &out->track);
+}
+
+int pipeline_set_threshold(struct pipeline *pl, int threshold)
+{
+	if (threshold < 1 || threshold > 254)
+		return -EINVAL;
+	for (int c = 0; c < pl->ncams; c++)
+		blob_extractor_set_threshold(pl->ex[c], threshold);
+	return 0;
+}

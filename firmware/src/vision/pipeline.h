@@ -56,6 +56,25 @@ int pipeline_set_mask(struct pipeline *pl, int cam, const struct blob_mask *mask
 int pipeline_process(struct pipeline *pl, const uint8_t *const *frames, const size_t *strides,
 		     double dt, struct pipeline_result *out);
 
+/* One camera's input to pipeline_process_input: an image (pixels, stride)
+ * or a stripe list (stripes, nstripes; sorted by y then x0), or nothing
+ * (both pointers NULL and nstripes 0: camera missing). */
+struct pipeline_input {
+	const uint8_t *pixels;
+	size_t stride;
+	const struct blob_stripe *stripes;
+	size_t nstripes;
+};
+
+/* pipeline_process with images or stripes per camera (in[c] for camera c).
+ * A camera whose stripes are invalid counts as missing; its nblobs holds
+ * the error. 0 or -EINVAL. */
+int pipeline_process_input(struct pipeline *pl, const struct pipeline_input *in, double dt,
+			   struct pipeline_result *out);
+
+/* Changes the blob threshold of every camera (1..254). 0 or -EINVAL. */
+int pipeline_set_threshold(struct pipeline *pl, int threshold);
+
 #ifdef __cplusplus
 }
 #endif

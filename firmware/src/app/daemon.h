@@ -1,0 +1,29 @@
+/* daemon.h - doppel-capd as a library: option parsing, setup of the
+ * backends, sockets and the core, and the main loop (live or replay).
+ * apps/doppel_capd.c is main() around daemon_run(); the latency benchmark
+ * runs it in-process. */
+#ifndef DOPPEL_APP_DAEMON_H
+#define DOPPEL_APP_DAEMON_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* What a run measured: marker frames sent, and the sync edge -> datagram
+ * handed to the kernel latency over them. */
+struct daemon_report {
+	uint64_t frames, partial;
+	double latency_p50_us, latency_p99_us, latency_max_us;
+};
+
+/* Runs the daemon with command-line arguments (argv[0] is the program).
+ * Returns the process exit code: 0 after a clean shutdown, 1 on a runtime
+ * error, 2 on bad options or configuration. report may be NULL. */
+int daemon_run(int argc, char **argv, struct daemon_report *report);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -18,6 +18,7 @@ option(DOPPEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitiz
 option(DOPPEL_HW_BACKENDS "Build the real hardware backends (libusb, libgpiod, SocketCAN)" ON)
 option(DOPPEL_BENCH "Build the Google Benchmark programs (scripts/bench)" ON)
 option(DOPPEL_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(DOPPEL_BOX_ONLY "Only common/ and firmware/ with their tests (the box's arm64 build)" OFF)
 set(DOPPEL_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs under ctest")
 
 if(DOPPEL_FUZZ AND NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
@@ -54,9 +55,16 @@ add_custom_target(doppel_sanitized_tests)
 # Module order follows the dependencies: common/ depends on nothing;
 # firmware/, host/ and calibration-rig/ depend on common/ only.
 add_subdirectory(common)
-foreach(module firmware host calibration-rig)
+set(DOPPEL_MODULES firmware host calibration-rig)
+if(DOPPEL_BOX_ONLY)
+  set(DOPPEL_MODULES firmware)
+endif()
+foreach(module ${DOPPEL_MODULES})
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
 endforeach()
 add_subdirectory(tests)
+
+# The box package (.deb): needs the doppel-capd target (cmake/DoppelPackaging.cmake).
+include(DoppelPackaging)

@@ -1,16 +1,24 @@
 # Unit and synthetic-acceptance tests of the box vision pipeline.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+# OpenCV is the reference of the camera-model test; the box's arm64 build
+# (DOPPEL_BOX_ONLY) has no arm64 OpenCV and leaves that one test out.
+if(DOPPEL_BOX_ONLY)
+  find_package(OpenCV QUIET COMPONENTS core imgproc calib3d)
+else()
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+endif()
 
 doppel_add_gtest(firmware_blob_test
   SOURCES test_blob.cpp
   LIBS doppel::vision doppel::sim
   LABELS firmware)
 
+if(OpenCV_FOUND)
 doppel_add_gtest(firmware_camera_test
   SOURCES test_camera.cpp
   LIBS doppel::vision doppel::sim opencv_core opencv_calib3d
   LABELS firmware)
 target_include_directories(firmware_camera_test PRIVATE ${OpenCV_INCLUDE_DIRS})
+endif()
 
 doppel_add_gtest(firmware_json_test
   SOURCES test_json.cpp
@@ -100,3 +108,8 @@ if(TARGET doppel_hal_linux)
     LIBS doppel::hal_linux doppel::hw
     LABELS firmware)
 endif()
+# The .deb (cmake/DoppelPackaging.cmake); skips (77) without doppel-capd.
+add_test(NAME firmware_deb_contents_test
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deb_contents_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(firmware_deb_contents_test PROPERTIES
+  SKIP_RETURN_CODE 77 LABELS firmware TIMEOUT 300)

@@ -29,8 +29,8 @@ add_custom_command(OUTPUT ${box_conf}
 add_custom_target(doppel_box_config ALL DEPENDS ${box_conf})
 
 install(TARGETS doppel-capd doppel-blobs doppel-recon RUNTIME DESTINATION bin COMPONENT box)
-install(FILES ${pkg}/doppel-capd.service DESTINATION lib/systemd/system COMPONENT box)
-install(FILES ${pkg}/60-doppel.rules DESTINATION lib/udev/rules.d COMPONENT box)
+install(FILES ${pkg}/doppel-capd.service DESTINATION /lib/systemd/system COMPONENT box)
+install(FILES ${pkg}/60-doppel.rules DESTINATION /lib/udev/rules.d COMPONENT box)
 install(FILES ${box_conf} DESTINATION /etc/doppel COMPONENT box)
 install(FILES ${PROJECT_SOURCE_DIR}/data/markersets/booth13.json
   DESTINATION share/doppel/markersets COMPONENT box)

@@ -118,3 +118,13 @@ foreach(f calib markerset stripes)
     LIBS doppel::vision
     CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/${f})
 endforeach()
+# Camera bulk-in transfers (flex3 decoder -> blob merging) and candump log
+# lines (booth bus recordings and replays).
+doppel_add_fuzzer(firmware_flex3
+  SOURCES fuzz/fuzz_flex3.c
+  LIBS doppel::hw doppel::vision
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/flex3)
+doppel_add_fuzzer(firmware_candump
+  SOURCES fuzz/fuzz_candump.c
+  LIBS doppel::hw
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/candump)

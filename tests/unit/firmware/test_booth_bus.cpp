@@ -240,7 +240,8 @@ TEST(BoothBus, DecodeCommands)
 		bus_frame f{};
 		f.id = c.id;
 		f.dlc = (uint8_t)c.data.size();
-		std::memcpy(f.data, c.data.data(), c.data.size());
+		if (!c.data.empty())
+			std::memcpy(f.data, c.data.data(), c.data.size());
 		booth_command cmd{};
 		char err[128] = "";
 		int rc = booth_bus_decode_command(&f, &cmd, err, sizeof(err));

@@ -81,7 +81,8 @@ doppel_add_gtest(firmware_sync_sched_test
 doppel_add_gtest(firmware_bus_sim_test
   SOURCES test_bus_sim.cpp
   LIBS doppel::hal_bus_sim doppel::hw
-  LABELS firmware)
+  LABELS firmware
+  SANITIZED)
 doppel_add_c_test(firmware_notify_test
   SOURCES test_notify.c
   LIBS doppel::notify

@@ -55,6 +55,8 @@ static const struct config_key keys[] = {
 	{ "network.dest", CONFIG_STRING, "127.0.0.1:41000", 1, CONFIG_STR_MAX - 1, NULL,
 	  "where marker frames and status go: HOST:PORT, unicast or multicast (224.0.0.0/4)",
 	  F(network_dest), 1 },
+	{ "network.status_dest", CONFIG_STRING, "", 0, CONFIG_STR_MAX - 1, NULL,
+	  "where STATUS goes if not to network.dest (HOST:PORT; empty = network.dest)", F(network_status_dest), 1 },
 	{ "network.ttl", CONFIG_INT, "1", 1, 255, NULL, "multicast TTL", F(network_ttl), 1 },
 	{ "network.box_id", CONFIG_INT, "1", 0, 65535, NULL, "box id in every message header",
 	  F(network_box_id), 1 },
@@ -195,30 +197,51 @@ struct load_ctx {
 	struct capd_config tmp;
 	unsigned char seen[sizeof(keys) / sizeof(keys[0])];
 	char msg[CONFIG_ERR_MAX];
+	FILE *f;
+	int line;     /* lines read so far */
+	int err_line; /* line of the first key error, 0 if none */
 };
+
+/* inih's line reader, counting lines so a key error knows its line. */
+static char *read_line(char *str, int num, void *stream)
+{
+	struct load_ctx *ctx = stream;
+	char *r = fgets(str, num, ctx->f);
+	if (r)
+		ctx->line++;
+	return r;
+}
 
 static int on_key(void *user, const char *section, const char *name, const char *value)
 {
 	struct load_ctx *ctx = user;
 	char full[128];
 	const struct config_key *k;
+	char msg[CONFIG_ERR_MAX];
+	int ok;
 
-	if (!section[0]) {
-		snprintf(ctx->msg, sizeof(ctx->msg), "%s: a key outside any [section]", name);
-		return 0;
-	}
+	if (ctx->err_line)
+		return 1; /* only the first error is reported */
+	ok = 0;
+	msg[0] = '\0';
+
 	snprintf(full, sizeof(full), "%s.%s", section, name);
 	k = find_key(full);
-	if (!k) {
-		snprintf(ctx->msg, sizeof(ctx->msg), "%s: unknown key", full);
-		return 0;
+	if (!section[0])
+		snprintf(msg, sizeof(msg), "%s: a key outside any [section]", name);
+	else if (!k)
+		snprintf(msg, sizeof(msg), "%s: unknown key", full);
+	else if (ctx->seen[k - keys])
+		snprintf(msg, sizeof(msg), "%s: given twice", full);
+	else
+		ok = set_key(&ctx->tmp, k, value, msg, sizeof(msg)) == 0;
+	if (k)
+		ctx->seen[k - keys] = 1;
+	if (!ok) {
+		ctx->err_line = ctx->line;
+		snprintf(ctx->msg, sizeof(ctx->msg), "%s", msg);
 	}
-	if (ctx->seen[k - keys]) {
-		snprintf(ctx->msg, sizeof(ctx->msg), "%s: given twice", full);
-		return 0;
-	}
-	ctx->seen[k - keys] = 1;
-	return set_key(&ctx->tmp, k, value, ctx->msg, sizeof(ctx->msg)) == 0;
+	return ok;
 }
 
 int config_load(struct capd_config *c, const char *path, char *err, size_t errlen)
@@ -239,13 +262,14 @@ int config_load(struct capd_config *c, const char *path, char *err, size_t errle
 		free(ctx);
 		return rc == -ENOENT ? -ENOENT : rc;
 	}
-	line = ini_parse_file(f, on_key, ctx);
+	ctx->f = f;
+	line = ini_parse_stream(read_line, ctx, on_key, ctx);
 	if (!line && ferror(f)) {
 		snprintf(err, errlen, "%s: read error", path);
 		rc = -EIO;
 	} else if (line > 0) {
 		snprintf(err, errlen, "%s:%d: %s", path, line,
-			 ctx->msg[0] ? ctx->msg : "not an INI line (key = value or [section])");
+			 line == ctx->err_line ? ctx->msg : "not an INI line (key = value or [section])");
 		rc = -EINVAL;
 	} else if (line < 0) {
 		snprintf(err, errlen, "%s: cannot read (%s)", path, line == -2 ? "out of memory" : "open failed");

@@ -45,6 +45,7 @@ struct capd_config {
 	char vision_markerset[CONFIG_STR_MAX];
 	/* [network] */
 	char network_dest[CONFIG_STR_MAX];
+	char network_status_dest[CONFIG_STR_MAX];
 	int network_ttl;
 	int network_box_id;
 	int network_status_hz;

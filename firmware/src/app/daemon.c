@@ -79,7 +79,7 @@ struct daemon {
 	struct session sess;
 	/* network */
 	int udp;
-	struct sockaddr_in dest;
+	struct sockaddr_in dest, status_dest;
 	int sigfd, statusfd, listenfd;
 	struct client clients[MAX_CLIENTS];
 	struct control_key key;
@@ -409,6 +409,14 @@ static int open_udp(struct daemon *d, const struct capd_config *c, char *err, si
 		setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
 		setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
 	}
+	if (c->network_status_dest[0]) {
+		if ((rc = parse_hostport(c->network_status_dest, &d->status_dest, err, errlen, "network.status_dest"))) {
+			close(fd);
+			return rc;
+		}
+	} else {
+		d->status_dest = dest;
+	}
 	if (d->udp >= 0)
 		close(d->udp);
 	d->udp = fd;
@@ -443,10 +451,10 @@ static double lat_pct(const struct daemon *d, double q)
 	return d->lat_max_us;
 }
 
-static void send_msg(struct daemon *d, const uint8_t *buf, int n, uint64_t t)
+static void send_msg(struct daemon *d, const struct sockaddr_in *to, const uint8_t *buf, int n, uint64_t t)
 {
 	uint32_t sup;
-	if (sendto(d->udp, buf, (size_t)n, 0, (const struct sockaddr *)&d->dest, sizeof(d->dest)) != n) {
+	if (sendto(d->udp, buf, (size_t)n, 0, (const struct sockaddr *)to, sizeof(*to)) != n) {
 		d->send_errors++;
 		if (log_limit_allow(&d->lim_send, t, d->cfg.log_frame_rate, &sup))
 			log_at(LOG_WARN, "network", "send to %s: %s (%u more suppressed)", d->cfg.network_dest,
@@ -486,7 +494,7 @@ static void emit_frames(struct daemon *d)
 			log_at(LOG_ERROR, "network", "marker frame %u: %s", mf.frame_number, doppel_wire_strerror(n));
 			continue;
 		}
-		send_msg(d, buf, n, mf.t_sent_ns);
+		send_msg(d, &d->dest, buf, n, mf.t_sent_ns);
 		if (!d->replay)
 			lat_add(d, now_ns() - t_sync);
 		d->frames_sent++;
@@ -537,7 +545,7 @@ static void send_status(struct daemon *d)
 	hdr.flags = d->hdr_flags;
 	n = doppel_wire_encode_status(buf, sizeof(buf), &hdr, &st);
 	if (n > 0)
-		send_msg(d, buf, n, t);
+		send_msg(d, &d->status_dest, buf, n, t);
 	log_at(LOG_DEBUG, "status", "%s, %.1f fps, %u groups, %u partial", core_state_name(cs.state), cs.fps,
 	       cs.groups, cs.partial);
 }
@@ -1120,7 +1128,8 @@ static void reload(struct daemon *d)
 	if (nc.frames_deadline_us != d->cfg.frames_deadline_us)
 		session_param(&d->sess, t, REC_PARAM_DEADLINE_NS, (int64_t)nc.frames_deadline_us * 1000, NULL, err,
 			      sizeof(err));
-	if (strcmp(nc.network_dest, d->cfg.network_dest) || nc.network_ttl != d->cfg.network_ttl) {
+	if (strcmp(nc.network_dest, d->cfg.network_dest) || strcmp(nc.network_status_dest, d->cfg.network_status_dest) ||
+	    nc.network_ttl != d->cfg.network_ttl) {
 		if (open_udp(d, &nc, err, sizeof(err)))
 			log_at(LOG_ERROR, "config", "network: %s; still sending to %s", err, d->cfg.network_dest);
 	}

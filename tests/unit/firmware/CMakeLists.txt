@@ -47,3 +47,15 @@ target_compile_definitions(firmware_tools_test PRIVATE
   DOPPEL_BLOBS="$<TARGET_FILE:doppel-blobs>"
   DOPPEL_RECON="$<TARGET_FILE:doppel-recon>"
   DOPPEL_SIM_BOOTH="$<TARGET_FILE:doppel-sim-booth>")
+
+# doppel-capd: the pure parts (table-driven C tests, also under ASan+UBSan).
+foreach(t assembler config control recording)
+  doppel_add_c_test(firmware_capd_${t}_test
+    SOURCES test_capd_${t}.c
+    LIBS doppel::capd
+    LABELS firmware
+    SANITIZED)
+endforeach()
+foreach(t assembler config control recording)
+  target_compile_definitions(firmware_capd_${t}_test PRIVATE _GNU_SOURCE)
+endforeach()

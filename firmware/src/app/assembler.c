@@ -85,6 +85,7 @@ static void close_slot(struct assembler *a, struct slot *s)
 {
 	s->state = SLOT_READY;
 	s->g.partial = 0;
+	s->g.t_ready_ns = 0;
 	for (int c = 0; c < a->p.ncams; c++) {
 		if (!(s->have & (1u << c))) {
 			s->g.cams[c].status = DOPPEL_CAM_DROPPED;
@@ -92,7 +93,11 @@ static void close_slot(struct assembler *a, struct slot *s)
 		}
 		if (s->g.cams[c].status != DOPPEL_CAM_CONTRIBUTED)
 			s->g.partial = 1;
+		else if (s->g.cams[c].t_available_ns > s->g.t_ready_ns)
+			s->g.t_ready_ns = s->g.cams[c].t_available_ns;
 	}
+	if (s->g.partial)
+		s->g.t_ready_ns = s->deadline_ns;
 	a->st.groups++;
 	if (s->g.partial)
 		a->st.partial++;

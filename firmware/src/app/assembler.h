@@ -47,6 +47,8 @@ struct assembler_group {
 	uint32_t sync_id;
 	uint64_t t_sync_ns;   /* sync edge; the arrival of its first frame if no edge was seen */
 	int partial;          /* 1 if a camera is missing */
+	uint64_t t_ready_ns;  /* when it could be published: the latest used frame's
+	                         t_available, or the deadline of a partial group */
 	int ncams;
 	struct assembler_cam cams[CAM_MAX_CAMERAS];
 };

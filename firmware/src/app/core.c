@@ -197,7 +197,7 @@ static void learn_step(struct core *c, const struct assembler_group *g)
 	}
 }
 
-int core_next(struct core *c, struct doppel_marker_frame *out, uint64_t *t_sync_ns)
+int core_next(struct core *c, struct doppel_marker_frame *out, struct core_times *times)
 {
 	const struct assembler_group *g = assembler_peek(c->as);
 	struct pipeline_input in[CAM_MAX_CAMERAS];
@@ -284,8 +284,10 @@ int core_next(struct core *c, struct doppel_marker_frame *out, uint64_t *t_sync_
 	}
 	core_health_step(&c->health, contributing, c->ncams, c->p.recover_groups);
 	rate_tick(&c->group_rate, g->t_sync_ns, 1);
-	if (t_sync_ns)
-		*t_sync_ns = g->t_sync_ns;
+	if (times) {
+		times->t_sync_ns = g->t_sync_ns;
+		times->t_ready_ns = g->t_ready_ns;
+	}
 	assembler_release(c->as);
 	return 1;
 }

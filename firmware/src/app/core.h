@@ -87,10 +87,17 @@ int core_frame(struct core *c, const struct cam_frame *f, uint64_t t_now);
 void core_expire(struct core *c, uint64_t t_now);
 uint64_t core_next_deadline(const struct core *c);
 
+/* When a published group's inputs were there: its sync edge, and when it
+ * could be processed (the latest used frame's t_available, or the deadline
+ * of a partial group). */
+struct core_times {
+	uint64_t t_sync_ns, t_ready_ns;
+};
+
 /* Processes the next ready group into *out (t_processed_ns and t_sent_ns
  * left 0: the caller stamps them). Returns 1 if a frame was made, 0 if no
- * group is ready. *t_sync_ns (if not NULL) gets the group's sync edge. */
-int core_next(struct core *c, struct doppel_marker_frame *out, uint64_t *t_sync_ns);
+ * group is ready. *times (if not NULL) gets the group's input times. */
+int core_next(struct core *c, struct doppel_marker_frame *out, struct core_times *times);
 
 /* Parameter changes (control channel, reload); 0 or -EINVAL. */
 int core_set_threshold(struct core *c, int threshold);

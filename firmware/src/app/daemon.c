@@ -91,9 +91,7 @@ struct daemon {
 	uint64_t t_start;
 	int quit, exit_code;
 	FILE *dump;
-	uint32_t lat_hist[LAT_BINS + 1];
-	uint64_t lat_n;
-	double lat_max_us;
+	struct lat { uint32_t hist[LAT_BINS + 1]; uint64_t n; double max_us; } lat_ready, lat_sync;
 	uint64_t frames_sent, frames_partial;
 	uint32_t send_errors;
 	struct log_limit lim_partial, lim_send, lim_late, lim_control;
@@ -426,29 +424,30 @@ static int open_udp(struct daemon *d, const struct capd_config *c, char *err, si
 
 /* ---- output ------------------------------------------------------------- */
 
-static void lat_add(struct daemon *d, uint64_t ns)
+static void lat_add(struct lat *l, uint64_t ns)
 {
 	double us = (double)ns * 1e-3;
 	size_t bin = (size_t)us;
-	d->lat_hist[bin < LAT_BINS ? bin : LAT_BINS]++;
-	d->lat_n++;
-	if (us > d->lat_max_us)
-		d->lat_max_us = us;
+	l->hist[bin < LAT_BINS ? bin : LAT_BINS]++;
+	l->n++;
+	if (us > l->max_us)
+		l->max_us = us;
 }
 
-static double lat_pct(const struct daemon *d, double q)
+/* The q-quantile, as the upper edge of its 1 us bin. */
+static double lat_pct(const struct lat *l, double q)
 {
-	uint64_t want = (uint64_t)(q * (double)d->lat_n), acc = 0;
-	if (!d->lat_n)
+	uint64_t want = (uint64_t)(q * (double)l->n), acc = 0;
+	if (!l->n)
 		return 0;
-	if (want >= d->lat_n)
-		want = d->lat_n - 1;
+	if (want >= l->n)
+		want = l->n - 1;
 	for (size_t i = 0; i <= LAT_BINS; i++) {
-		acc += d->lat_hist[i];
+		acc += l->hist[i];
 		if (acc > want)
-			return i < LAT_BINS ? (double)i + 1.0 : d->lat_max_us; /* upper edge of the bin */
+			return i < LAT_BINS ? (double)i + 1.0 : l->max_us;
 	}
-	return d->lat_max_us;
+	return l->max_us;
 }
 
 static void send_msg(struct daemon *d, const struct sockaddr_in *to, const uint8_t *buf, int n, uint64_t t)
@@ -466,9 +465,9 @@ static void emit_frames(struct daemon *d)
 {
 	struct doppel_marker_frame mf;
 	uint8_t buf[DOPPEL_WIRE_HEADER_SIZE + 4096];
-	uint64_t t_sync;
+	struct core_times tm;
 
-	while (core_next(d->sess.core, &mf, &t_sync)) {
+	while (core_next(d->sess.core, &mf, &tm)) {
 		struct doppel_header hdr = { 0 };
 		uint32_t sup;
 		int n, partial = 0;
@@ -495,8 +494,11 @@ static void emit_frames(struct daemon *d)
 			continue;
 		}
 		send_msg(d, &d->dest, buf, n, mf.t_sent_ns);
-		if (!d->replay)
-			lat_add(d, now_ns() - t_sync);
+		if (!d->replay) {
+			uint64_t t = now_ns();
+			lat_add(&d->lat_sync, t - tm.t_sync_ns);
+			lat_add(&d->lat_ready, t > tm.t_ready_ns ? t - tm.t_ready_ns : 0);
+		}
 		d->frames_sent++;
 		if (partial) {
 			d->frames_partial++;
@@ -1153,6 +1155,7 @@ static int deliver(void *ctx, const struct cam_frame *f)
 	uint64_t t = now_ns();
 	uint32_t sup;
 	int rc = session_frame(&d->sess, t, f);
+
 	if (rc == 1 && log_limit_allow(&d->lim_late, t, d->cfg.log_frame_rate, &sup))
 		log_at(LOG_WARN, "frames", "cam%d: frame of pulse %u came after its group was published (%u more suppressed)",
 		       f->cam, f->sync_id, sup);
@@ -1387,6 +1390,12 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		code = 0;
 		goto out;
 	}
+	/* Block the signals before any backend starts a thread, so that only
+	 * the signalfd of the main loop sees them. */
+	sigaddset(&mask, SIGTERM);
+	sigaddset(&mask, SIGINT);
+	sigaddset(&mask, SIGHUP);
+	sigprocmask(SIG_BLOCK, &mask, NULL);
 	if (sodium_init() < 0) {
 		fprintf(stderr, "doppel-capd: libsodium failed to initialise\n");
 		goto out;
@@ -1423,7 +1432,7 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		resolve_markerset(d->cfg.vision_markerset, cc.markerset, sizeof(cc.markerset));
 		if ((rc = d->camops->create(&d->cam, &cc, err, sizeof(err)))) {
 			fprintf(stderr, "doppel-capd: camera %s: %s\n", d->camops->name, err);
-			code = rc == -EINVAL ? 2 : 1;
+			code = rc == -EINVAL || rc == -ENOENT ? 2 : 1;
 			goto out;
 		}
 		sync_config_default(&sc);
@@ -1469,11 +1478,6 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: %s\n", d->dump_path, strerror(errno));
 		goto out;
 	}
-	sigemptyset(&mask);
-	sigaddset(&mask, SIGTERM);
-	sigaddset(&mask, SIGINT);
-	sigaddset(&mask, SIGHUP);
-	sigprocmask(SIG_BLOCK, &mask, NULL);
 	d->sigfd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
 	d->statusfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
 	if (d->sigfd < 0 || d->statusfd < 0) {
@@ -1521,17 +1525,25 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 	}
 	log_at(LOG_INFO, "main", "%llu marker frames sent, %llu partial", (unsigned long long)d->frames_sent,
 	       (unsigned long long)d->frames_partial);
-	if (d->latency_report && d->lat_n)
-		printf("doppel-capd: sync edge -> datagram sent over %llu frames: p50 %.0f us, p99 %.0f us, max %.0f us\n",
-		       (unsigned long long)d->lat_n, lat_pct(d, 0.5), lat_pct(d, 0.99), d->lat_max_us);
+	if (d->latency_report && d->lat_sync.n) {
+		printf("doppel-capd: frames available -> datagram sent over %llu frames: p50 %.0f us, p99 %.0f us, max %.0f us\n",
+		       (unsigned long long)d->lat_ready.n, lat_pct(&d->lat_ready, 0.5), lat_pct(&d->lat_ready, 0.99),
+		       d->lat_ready.max_us);
+		printf("doppel-capd: sync edge -> datagram sent (includes the %d us exposure): p50 %.0f us, p99 %.0f us, "
+		       "max %.0f us\n", d->cfg.camera_exposure_us, lat_pct(&d->lat_sync, 0.5), lat_pct(&d->lat_sync, 0.99),
+		       d->lat_sync.max_us);
+	}
 out:
 	if (report) {
 		memset(report, 0, sizeof(*report));
 		report->frames = d->frames_sent;
 		report->partial = d->frames_partial;
-		report->latency_p50_us = lat_pct(d, 0.5);
-		report->latency_p99_us = lat_pct(d, 0.99);
-		report->latency_max_us = d->lat_max_us;
+		report->ready_p50_us = lat_pct(&d->lat_ready, 0.5);
+		report->ready_p99_us = lat_pct(&d->lat_ready, 0.99);
+		report->ready_max_us = d->lat_ready.max_us;
+		report->sync_p50_us = lat_pct(&d->lat_sync, 0.5);
+		report->sync_p99_us = lat_pct(&d->lat_sync, 0.99);
+		report->sync_max_us = d->lat_sync.max_us;
 	}
 	if (d->dump && fclose(d->dump)) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: write error\n", d->dump_path);
@@ -1551,10 +1563,9 @@ out:
 		close(d->udp);
 	if (d->listenfd >= 0)
 		close(d->listenfd);
-	if (d->sigfd >= 0) {
+	if (d->sigfd >= 0)
 		close(d->sigfd);
-		sigprocmask(SIG_UNBLOCK, &mask, NULL);
-	}
+	sigprocmask(SIG_UNBLOCK, &mask, NULL);
 	if (d->statusfd >= 0)
 		close(d->statusfd);
 	for (int i = 0; i < d->noverrides; i++) {

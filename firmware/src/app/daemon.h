@@ -11,11 +11,14 @@
 extern "C" {
 #endif
 
-/* What a run measured: marker frames sent, and the sync edge -> datagram
- * handed to the kernel latency over them. */
+/* What a run measured: marker frames sent, and over them the latency from
+ * the group's frames being available (the latest camera's t_available; the
+ * deadline for a partial group) to the datagram handed to the kernel, and
+ * from the sync edge (which adds the exposure) to the same. */
 struct daemon_report {
 	uint64_t frames, partial;
-	double latency_p50_us, latency_p99_us, latency_max_us;
+	double ready_p50_us, ready_p99_us, ready_max_us;
+	double sync_p50_us, sync_p99_us, sync_max_us;
 };
 
 /* Runs the daemon with command-line arguments (argv[0] is the program).

@@ -2,10 +2,11 @@
  * by src/sim for the three-camera rig (the embedded default, no hardware).
  *
  * A real camera exposes and reads out on its own hardware; here a producer
- * thread renders the frames of the next pulses ahead of time, so that when
- * the core triggers a pulse the frames are "available" as from a camera
- * whose readout has just finished. A frame whose render is not done when
- * its pulse comes is delivered when it is done (late, as a slow camera).
+ * thread renders the frames of the next pulses ahead of time. A pulse's
+ * frames become available when its exposure ends (sync edge + exposure;
+ * mid-exposure is edge + exposure / 2), as from a camera with an instant
+ * readout. A frame whose render is not done by then is delivered when it is
+ * done (late, as a slow camera would be).
  *
  * Injected faults (cam_config.faults, for the fault tests):
  *   stop:CAM:START_S:LEN_S           camera CAM sends nothing (unplugged)
@@ -287,6 +288,7 @@ static int sim_create(struct cam_dev **out, const struct cam_config *cfg, char *
 	sim_booth_params_default(&bp);
 	bp.events = !strcmp(cfg->script, "perform");
 	bp.strays = cfg->strays;
+	bp.noise_frames = 8; /* frozen noise: a frame costs a copy and the discs */
 	if ((rc = sim_booth_create(&s->booth, &ms, &bp, cfg->seed))) {
 		snprintf(err, errlen, "cam sim: cannot create the booth (%s)", strerror(-rc));
 		goto err_close;
@@ -374,12 +376,12 @@ static int sim_start(struct cam_dev *d)
 	for (int c = 0; c < BOOTH_CAMERAS; c++)
 		s->health[c].connected = 1;
 	pthread_cond_broadcast(&s->cv);
-	/* A camera is streaming when it starts: wait (up to 2 s) for the
-	 * first frames, as the render thread has just begun. */
+	/* A camera is streaming when it starts: wait (up to 2 s) until the
+	 * render thread is as far ahead as it goes. */
 	struct timespec until;
 	clock_gettime(CLOCK_REALTIME, &until);
 	until.tv_sec += 2;
-	while (s->slot[0].state != SLOT_READY && !s->quit)
+	while (s->slot[DEPTH - 2].state != SLOT_READY && !s->quit)
 		if (pthread_cond_timedwait(&s->cv, &s->mu, &until))
 			break;
 	pthread_mutex_unlock(&s->mu);
@@ -434,7 +436,9 @@ static int sim_trigger(struct cam_dev *d, const struct sync_event *ev)
 			if (f < 0)
 				continue;
 			sl->pending |= 1u << c;
-			sl->due_ns[c] = ev->t_ns + (uint64_t)f;
+			/* Exposure starts at the edge; the frame is the camera's to send
+			 * when the exposure ends (readout is not modelled). */
+			sl->due_ns[c] = ev->t_ns + (uint64_t)s->cfg.exposure_us * 1000u + (uint64_t)f;
 		}
 		if (!sl->pending)
 			sl->state = SLOT_FREE;

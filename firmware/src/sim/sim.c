@@ -230,6 +230,46 @@ int sim_render(struct sim_renderer *r, const struct sim_disc *d, size_t n,
 	return 0;
 }
 
+int sim_render_over(struct sim_renderer *r, const struct sim_disc *d, size_t n, const uint8_t *base,
+		    uint8_t *img, size_t stride)
+{
+	const int w = r->width;
+
+	if (stride < (size_t)w)
+		return -EINVAL;
+	for (int y = 0; y < r->height; y++)
+		memcpy(img + (size_t)y * stride, base + (size_t)y * w, (size_t)w);
+	for (size_t k = 0; k < n; k++) {
+		int box[4];
+		if (!disc_box(r, &d[k], box))
+			continue;
+		for (int y = box[1]; y <= box[3]; y++)
+			for (int x = box[0]; x <= box[2]; x++)
+				r->acc[(size_t)y * w + x] +=
+					(float)(d[k].peak * coverage(r->profile, &d[k], &r->p, x, y));
+	}
+	/* Overlapping boxes write the same value twice: it comes from base and
+	 * acc, never from img. */
+	for (size_t k = 0; k < n; k++) {
+		int box[4];
+		if (!disc_box(r, &d[k], box))
+			continue;
+		for (int y = box[1]; y <= box[3]; y++)
+			for (int x = box[0]; x <= box[2]; x++)
+				img[(size_t)y * stride + x] =
+					to_dn((float)base[(size_t)y * w + x] + r->acc[(size_t)y * w + x]);
+	}
+	for (size_t k = 0; k < n; k++) {
+		int box[4];
+		if (!disc_box(r, &d[k], box))
+			continue;
+		for (int y = box[1]; y <= box[3]; y++)
+			memset(r->acc + (size_t)y * w + box[0], 0,
+			       sizeof(float) * (size_t)(box[2] - box[0] + 1));
+	}
+	return 0;
+}
+
 static double dot3(const double a[3], const double b[3])
 {
 	return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];

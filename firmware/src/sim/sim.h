@@ -95,6 +95,13 @@ size_t sim_project(const struct camera *cam, const struct sim_marker *m, size_t 
  * segment from p to q passes within r of segment ab. */
 int sim_segment_hits(const double p[3], const double q[3], const struct sim_occluder *o);
 
+/* Like sim_render, but over a pre-rendered background (base: width x
+ * height, stride width, e.g. a sim_render of no discs): only the discs'
+ * boxes are computed, so a frame costs a copy plus the discs. The noise is
+ * that of base (frozen), not drawn per frame. 0 or -EINVAL. */
+int sim_render_over(struct sim_renderer *r, const struct sim_disc *d, size_t n, const uint8_t *base,
+		    uint8_t *img, size_t stride);
+
 /* Stripes of a frame as a camera's on-board thresholding reports them:
  * runs of pixels > threshold with weight sums of (pixel - threshold), in
  * row order. Returns the stripe count, or -ENOBUFS if more than cap. */

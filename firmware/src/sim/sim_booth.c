@@ -12,6 +12,8 @@ struct sim_booth {
 	struct sim_renderer *rend[BOOTH_CAMERAS];
 	int nstrays;
 	struct sim_disc strays[BOOTH_CAMERAS][BOOTH_MAX_STRAYS];
+	uint8_t *bases; /* noise_frames x BOOTH_CAMERAS frames, or NULL */
+	struct sim_rng base_rng;
 };
 
 void sim_booth_params_default(struct sim_booth_params *p)
@@ -20,6 +22,7 @@ void sim_booth_params_default(struct sim_booth_params *p)
 	p->peak = 220;
 	p->events = 1;
 	p->strays = 0;
+	p->noise_frames = 0;
 }
 
 int sim_booth_create(struct sim_booth **out, const struct markerset *ms,
@@ -30,7 +33,7 @@ int sim_booth_create(struct sim_booth **out, const struct markerset *ms,
 
 	if (!b)
 		return -ENOMEM;
-	if (p->strays < 0 || p->strays > BOOTH_MAX_STRAYS) {
+	if (p->strays < 0 || p->strays > BOOTH_MAX_STRAYS || p->noise_frames < 0 || p->noise_frames > 64) {
 		free(b);
 		return -EINVAL;
 	}
@@ -59,6 +62,19 @@ int sim_booth_create(struct sim_booth **out, const struct markerset *ms,
 			sim_booth_destroy(b);
 			return rc;
 		}
+	if (p->noise_frames) {
+		const size_t fs = (size_t)BOOTH_WIDTH * BOOTH_HEIGHT;
+		b->bases = malloc(fs * BOOTH_CAMERAS * (size_t)p->noise_frames);
+		if (!b->bases) {
+			sim_booth_destroy(b);
+			return -ENOMEM;
+		}
+		for (int k = 0; k < p->noise_frames; k++)
+			for (int c = 0; c < BOOTH_CAMERAS; c++)
+				sim_render(b->rend[c], NULL, 0, b->bases + fs * ((size_t)k * BOOTH_CAMERAS + (size_t)c),
+					   BOOTH_WIDTH);
+		sim_rng_seed(&b->base_rng, seed ^ 0x4241534553ull);
+	}
 	*out = b;
 	return 0;
 }
@@ -67,6 +83,7 @@ void sim_booth_destroy(struct sim_booth *b)
 {
 	if (!b)
 		return;
+	free(b->bases);
 	for (int c = 0; c < BOOTH_CAMERAS; c++)
 		sim_renderer_destroy(b->rend[c]);
 	free(b);
@@ -92,6 +109,10 @@ int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, 
 		return rc;
 	if (views)
 		memset(views, 0, sizeof(int) * (size_t)truth->nmarkers);
+	const uint8_t *base = NULL;
+	if (b->bases)
+		base = b->bases + (size_t)BOOTH_WIDTH * BOOTH_HEIGHT * BOOTH_CAMERAS *
+					  (size_t)(sim_rng_next(&b->base_rng) % (uint64_t)b->p.noise_frames);
 	for (int c = 0; c < BOOTH_CAMERAS; c++) {
 		struct sim_marker shown[MARKERSET_MAX_MARKERS];
 		struct sim_disc d[MARKERSET_MAX_MARKERS + BOOTH_MAX_STRAYS];
@@ -115,7 +136,10 @@ int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, 
 			memcpy(d + nd, b->strays[c], sizeof(struct sim_disc) * (size_t)b->nstrays);
 			nd += (size_t)b->nstrays;
 		}
-		if ((rc = sim_render(b->rend[c], d, nd, frames[c], BOOTH_WIDTH)))
+		rc = base ? sim_render_over(b->rend[c], d, nd, base + (size_t)BOOTH_WIDTH * BOOTH_HEIGHT * (size_t)c,
+					    frames[c], BOOTH_WIDTH)
+			  : sim_render(b->rend[c], d, nd, frames[c], BOOTH_WIDTH);
+		if (rc)
 			return rc;
 	}
 	return 0;

@@ -25,6 +25,9 @@ struct sim_booth_params {
 	double peak;                     /* marker brightness, DN (220) */
 	int events;                      /* apply the scripted occlusion events */
 	int strays;                      /* static stray reflections per camera (0) */
+	int noise_frames;                /* 0: fresh noise per frame (exact); N > 0: each
+	                                    frame is drawn over one of N noise frames
+	                                    rendered at create (cheap; the daemon's sim) */
 };
 void sim_booth_params_default(struct sim_booth_params *p);
 

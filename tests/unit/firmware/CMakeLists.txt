@@ -59,3 +59,23 @@ endforeach()
 foreach(t assembler config control recording)
   target_compile_definitions(firmware_capd_${t}_test PRIVATE _GNU_SOURCE)
 endforeach()
+
+# doppel-capd end to end on loopback (the sim camera): streaming, the fault
+# tests, record -> replay, the golden recording, bad input, the control
+# channel. A few seconds each; SANITIZED, so the sanitizer build runs the
+# ASan+UBSan daemon through the same faults (a leak fails its exit code).
+add_executable(firmware_capd_daemon_test test_capd_daemon.c)
+target_link_libraries(firmware_capd_daemon_test PRIVATE doppel::capd)
+target_compile_definitions(firmware_capd_daemon_test PRIVATE _GNU_SOURCE)
+doppel_warnings(firmware_capd_daemon_test)
+add_dependencies(firmware_capd_daemon_test doppel-capd)
+if(TARGET doppel_sanitized_tests)
+  add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
+endif()
+foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control)
+  add_test(NAME firmware_capd_${mode}
+    COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}
+            ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON)
+endforeach()

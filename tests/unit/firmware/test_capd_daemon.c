@@ -1,0 +1,774 @@
+/* test_capd_daemon.c - doppel-capd end to end, the real binary with the sim
+ * camera on loopback: streaming, the fault tests (a camera stopping for 2 s,
+ * late frames, the client going away, config reloads, signals), record ->
+ * replay, the golden recording, bad input files and options, and the
+ * control channel (bad auth, replays and malformed messages change
+ * nothing). Each mode is one ctest test of a few seconds:
+ *
+ *   test_capd_daemon DOPPEL_CAPD MODE
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sodium.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "app/control.h"
+#include "capd_check.h"
+#include "doppel/wire.h"
+
+#define MAXF 2000
+
+static const char *capd;
+static char tmp[256];
+
+struct rx {
+	int n;
+	struct doppel_marker_frame *f; /* MAXF */
+	struct doppel_header *h;
+	double *t_rx; /* receive time, s from the start */
+	int nstatus, bad;
+	struct doppel_status last_status;
+};
+
+static double now_s(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int udp_bind(int *port)
+{
+	struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK) };
+	socklen_t al = sizeof(a);
+	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+	int big = 4 << 20;
+	a.sin_port = htons((uint16_t)*port);
+	setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &big, sizeof(big));
+	if (bind(fd, (struct sockaddr *)&a, sizeof(a)))
+		return -1;
+	getsockname(fd, (struct sockaddr *)&a, &al);
+	*port = ntohs(a.sin_port);
+	return fd;
+}
+
+/* Receives for `seconds` (or until the daemon exits and nothing comes for
+ * 0.3 s) into r. */
+static void receive(int fd, int sfd, struct rx *r, double seconds, double t0)
+{
+	double end = now_s() + seconds;
+	uint8_t buf[2048];
+	while (now_s() < end) {
+		struct pollfd p[2] = { { fd, POLLIN, 0 }, { sfd, POLLIN, 0 } };
+		int np = sfd >= 0 ? 2 : 1;
+		if (poll(p, (nfds_t)np, 50) <= 0)
+			continue;
+		for (int i = 0; i < np; i++) {
+			if (!(p[i].revents & POLLIN))
+				continue;
+			ssize_t n = recv(p[i].fd, buf, sizeof(buf), 0);
+			struct doppel_header h;
+			if (n <= 0)
+				continue;
+			if (doppel_wire_peek(buf, (size_t)n, &h, NULL)) {
+				r->bad++;
+				continue;
+			}
+			if (h.type == DOPPEL_MSG_STATUS) {
+				if (!doppel_wire_decode_status(buf, (size_t)n, NULL, &r->last_status, NULL))
+					r->nstatus++;
+			} else if (h.type == DOPPEL_MSG_MARKER_FRAME && r->n < MAXF) {
+				if (doppel_wire_decode_marker_frame(buf, (size_t)n, &r->h[r->n], &r->f[r->n], NULL))
+					r->bad++;
+				else
+					r->t_rx[r->n++] = now_s() - t0;
+			} else {
+				r->bad++;
+			}
+		}
+	}
+}
+
+static struct rx *rx_new(void)
+{
+	struct rx *r = calloc(1, sizeof(*r));
+	r->f = calloc(MAXF, sizeof(*r->f));
+	r->h = calloc(MAXF, sizeof(*r->h));
+	r->t_rx = calloc(MAXF, sizeof(double));
+	return r;
+}
+
+static void rx_free(struct rx *r)
+{
+	free(r->f);
+	free(r->h);
+	free(r->t_rx);
+	free(r);
+}
+
+/* Starts the daemon with args (NULL-terminated); stderr to tmp/NAME.err. */
+static pid_t spawn(const char *name, const char *const *args)
+{
+	char errpath[512];
+	const char *argv[64];
+	int n = 0;
+	pid_t pid;
+	snprintf(errpath, sizeof(errpath), "%s/%s.err", tmp, name);
+	argv[n++] = capd;
+	while (*args && n < 62)
+		argv[n++] = *args++;
+	argv[n] = NULL;
+	pid = fork();
+	if (pid == 0) {
+		int fd = open(errpath, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+		dup2(fd, 2);
+		int nul = open("/dev/null", O_WRONLY);
+		dup2(nul, 1);
+		execv(capd, (char *const *)argv);
+		_exit(127);
+	}
+	return pid;
+}
+
+static int wait_exit(pid_t pid, double timeout)
+{
+	double end = now_s() + timeout;
+	int st;
+	while (now_s() < end) {
+		pid_t w = waitpid(pid, &st, WNOHANG);
+		if (w == pid)
+			return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+		usleep(10000);
+	}
+	kill(pid, SIGKILL);
+	waitpid(pid, &st, 0);
+	return -1;
+}
+
+static char *slurp(const char *path)
+{
+	FILE *f = fopen(path, "rb");
+	char *b;
+	long n;
+	if (!f)
+		return strdup("");
+	fseek(f, 0, SEEK_END);
+	n = ftell(f);
+	fseek(f, 0, SEEK_SET);
+	b = calloc(1, (size_t)n + 1);
+	if (fread(b, 1, (size_t)n, f) != (size_t)n)
+		b[0] = '\0';
+	fclose(f);
+	return b;
+}
+
+static char *errlog(const char *name)
+{
+	char p[512];
+	snprintf(p, sizeof(p), "%s/%s.err", tmp, name);
+	return slurp(p);
+}
+
+static int labelled(const struct doppel_marker_frame *f)
+{
+	int n = 0;
+	for (int i = 0; i < f->marker_count; i++)
+		n += f->markers[i].label != DOPPEL_WIRE_LABEL_NONE;
+	return n;
+}
+
+#define ARGS(...) ((const char *const[]){ __VA_ARGS__, NULL })
+
+/* ---- modes ---------------------------------------------------------------- */
+
+static void mode_stream(void)
+{
+	int port = 0, sport = 0, fd = udp_bind(&port), sfd = udp_bind(&sport);
+	char dest[64], sdest[96];
+	struct rx *r = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(sdest, sizeof(sdest), "network.status_dest=127.0.0.1:%d", sport);
+	double t0 = now_s();
+	pid_t pid = spawn("stream", ARGS("--camera", "sim", "--dest", dest, "--set", sdest, "--seconds", "2.2"));
+	receive(fd, sfd, r, 3.5, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	/* 100 Hz for ~2.2 s: frame numbers are pulse numbers. */
+	CHECK(r->n >= 190, "marker frames received: %d", r->n);
+	int seq_ok = 1, full = 0, lab = 0, stamps = 1;
+	for (int i = 1; i < r->n; i++)
+		seq_ok &= r->h[i].sequence == r->h[i - 1].sequence + 1 && r->f[i].frame_number > r->f[i - 1].frame_number;
+	for (int i = 0; i < r->n; i++) {
+		const struct doppel_marker_frame *f = &r->f[i];
+		int ok = f->camera_count == 3;
+		for (int c = 0; c < 3; c++)
+			ok &= f->camera_status[c] == DOPPEL_CAM_CONTRIBUTED;
+		full += ok;
+		lab += labelled(f) >= 10;
+		stamps &= f->t_exposure_ns < f->t_sent_ns && f->t_processed_ns <= f->t_sent_ns;
+		CHECK(r->h[i].flags & DOPPEL_HDR_SIMULATED, "sim frames flagged simulated");
+	}
+	if (r->n > 1) {
+		double span = (double)(r->f[r->n - 1].t_exposure_ns - r->f[0].t_exposure_ns) * 1e-9;
+		double rate = (r->f[r->n - 1].frame_number - r->f[0].frame_number) / span;
+		CHECK(rate > 99 && rate < 101, "pulse rate %.2f Hz", rate);
+	}
+	CHECK(seq_ok, "sequence numbers consecutive, frame numbers increasing");
+	CHECK(full >= r->n * 9 / 10, "complete groups: %d of %d", full, r->n);
+	CHECK(lab >= r->n * 8 / 10, "frames with >= 10 labelled markers: %d of %d", lab, r->n);
+	CHECK(stamps, "t_exposure < t_sent, t_processed <= t_sent");
+	CHECK(r->nstatus >= 1, "STATUS on its port: %d", r->nstatus);
+	CHECK_EQ(r->last_status.camera_count, 3, "status cameras");
+	CHECK(r->bad == 0, "undecodable datagrams: %d", r->bad);
+	close(fd);
+	close(sfd);
+	rx_free(r);
+}
+
+static void mode_faults_stop(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64];
+	struct rx *r = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	double t0 = now_s();
+	/* Camera 1 stops for 2 s from pulse 50 (0.5 s) to pulse 250. */
+	pid_t pid = spawn("faults_stop", ARGS("--camera", "sim", "--dest", dest, "--seconds", "3.4", "--set",
+					      "camera.faults=stop:1:0.5:2.0", "--set", "network.status_hz=10"));
+	receive(fd, -1, r, 4.5, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	int in_win = 0, dropped = 0, others = 0, after = 0, back = 0, first_back = -1;
+	for (int i = 0; i < r->n; i++) {
+		const struct doppel_marker_frame *f = &r->f[i];
+		uint32_t k = f->frame_number;
+		if (k >= 55 && k < 245) {
+			in_win++;
+			dropped += f->camera_status[1] == DOPPEL_CAM_DROPPED;
+			others += f->camera_status[0] == DOPPEL_CAM_CONTRIBUTED && f->camera_status[2] == DOPPEL_CAM_CONTRIBUTED;
+		}
+		if (k >= 250 && f->camera_status[1] == DOPPEL_CAM_CONTRIBUTED && first_back < 0)
+			first_back = (int)k;
+		if (k >= 300) {
+			after++;
+			back += f->camera_status[1] == DOPPEL_CAM_CONTRIBUTED;
+		}
+	}
+	CHECK(in_win >= 170, "streaming went on while camera 1 was stopped: %d of 190 frames", in_win);
+	CHECK(dropped == in_win, "frames flagged with camera 1 dropped: %d of %d", dropped, in_win);
+	CHECK(others >= in_win * 9 / 10, "the other cameras kept contributing: %d of %d", others, in_win);
+	CHECK(first_back >= 250 && first_back <= 300, "camera 1 back at pulse %d (returned at 250, within 0.5 s = 300)",
+	      first_back);
+	CHECK(after > 0 && back >= after * 9 / 10, "camera 1 contributing after recovery: %d of %d", back, after);
+	close(fd);
+	rx_free(r);
+}
+
+static void mode_faults_late(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64];
+	struct rx *r = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	double t0 = now_s();
+	/* A burst of 0.5 s of camera-0 frames 10 ms late (past the 6 ms
+	 * deadline), then 0.3 s of camera-2 frames 2 ms late (4 ms after the edge with the
+	 * exposure: in time). */
+	pid_t pid = spawn("faults_late", ARGS("--camera", "sim", "--dest", dest, "--seconds", "2.0", "--set",
+					      "camera.faults=late:0:0.5:0.5:10;late:2:1.2:0.3:2"));
+	receive(fd, -1, r, 3.0, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	int burst = 0, flagged = 0, mild = 0, mild_ok = 0, outside = 0, outside_ok = 0;
+	for (int i = 0; i < r->n; i++) {
+		const struct doppel_marker_frame *f = &r->f[i];
+		uint32_t k = f->frame_number;
+		int all = f->camera_status[0] == DOPPEL_CAM_CONTRIBUTED && f->camera_status[1] == DOPPEL_CAM_CONTRIBUTED &&
+			  f->camera_status[2] == DOPPEL_CAM_CONTRIBUTED;
+		if (k >= 52 && k < 98) {
+			burst++;
+			flagged += f->camera_status[0] != DOPPEL_CAM_CONTRIBUTED;
+		} else if (k >= 122 && k < 148) {
+			mild++;
+			mild_ok += all;
+		} else if (k >= 10 && (k < 48 || (k > 102 && k < 118) || k > 152)) {
+			outside++;
+			outside_ok += all;
+		}
+	}
+	CHECK(burst >= 40 && flagged == burst, "late burst: %d of %d frames flag camera 0", flagged, burst);
+	CHECK(mild >= 20 && mild_ok >= mild * 9 / 10, "2 ms late (inside the deadline) not flagged: %d of %d", mild_ok, mild);
+	CHECK(outside >= 80 && outside_ok >= outside * 9 / 10, "outside the bursts: %d of %d complete", outside_ok, outside);
+	close(fd);
+	rx_free(r);
+}
+
+static void mode_client(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64];
+	struct rx *r1 = rx_new(), *r2 = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	double t0 = now_s();
+	pid_t pid = spawn("client", ARGS("--camera", "sim", "--dest", dest, "--seconds", "2.5"));
+	receive(fd, -1, r1, 0.8, t0);
+	close(fd); /* the client goes away: datagrams to a closed port */
+	usleep(700000);
+	fd = udp_bind(&port); /* and comes back on the same port */
+	CHECK(fd >= 0, "rebind the port");
+	receive(fd, -1, r2, 1.5, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon survived the client going away, exit code");
+	CHECK(r1->n >= 50, "frames before: %d", r1->n);
+	CHECK(r2->n >= 60, "frames after the client came back: %d", r2->n);
+	if (r1->n && r2->n)
+		CHECK(r2->f[0].frame_number > r1->f[r1->n - 1].frame_number + 50, "the stream went on meanwhile");
+	close(fd);
+	rx_free(r1);
+	rx_free(r2);
+}
+
+static void write_file(const char *path, const char *text)
+{
+	char t[600];
+	FILE *f;
+	snprintf(t, sizeof(t), "%s.new", path);
+	f = fopen(t, "w");
+	fputs(text, f);
+	fclose(f);
+	rename(t, path);
+}
+
+static void mode_reload(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64], conf[400], text[256];
+	struct rx *r = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(conf, sizeof(conf), "%s/reload.conf", tmp);
+	snprintf(text, sizeof(text), "[network]\ndest = %s\n[camera]\nthreshold = 32\n", dest);
+	write_file(conf, text);
+	double t0 = now_s();
+	pid_t pid = spawn("reload", ARGS("-c", conf, "--seconds", "3.0"));
+	receive(fd, -1, r, 0.8, t0);
+	snprintf(text, sizeof(text), "[network]\ndest = %s\n[camera]\nthreshold = 40\n[frames]\ndeadline_us = 7000\n", dest);
+	write_file(conf, text);
+	kill(pid, SIGHUP);
+	receive(fd, -1, r, 0.5, t0);
+	write_file(conf, "[camera]\nfps = 999\n"); /* bad: refused, the old one kept */
+	kill(pid, SIGHUP);
+	receive(fd, -1, r, 0.5, t0);
+	snprintf(text, sizeof(text), "[network]\ndest = %s\n[camera]\nbackend = images\nsource = /tmp\n", dest);
+	write_file(conf, text); /* needs a restart: refused */
+	kill(pid, SIGHUP);
+	receive(fd, -1, r, 2.0, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	char *log = errlog("reload");
+	CHECK_HAS(log, "reloaded", "good reload applied");
+	CHECK_HAS(log, "reload refused, keeping the running configuration", "bad reload refused");
+	CHECK_HAS(log, "camera.fps", "the refusal names the key");
+	CHECK_HAS(log, "cannot change without a restart", "restart-only key refused");
+	CHECK_HAS(log, "camera.backend", "the restart-only key named");
+	double gap = 0;
+	for (int i = 1; i < r->n; i++)
+		if (r->t_rx[i] - r->t_rx[i - 1] > gap)
+			gap = r->t_rx[i] - r->t_rx[i - 1];
+	CHECK(r->n >= 250, "frames over the reloads: %d", r->n);
+	CHECK(gap < 0.25, "longest gap in the stream %.3f s", gap);
+	free(log);
+	close(fd);
+	rx_free(r);
+}
+
+static void mode_signals(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64], rec[400];
+	struct rx *r = rx_new();
+	struct stat st;
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(rec, sizeof(rec), "%s/sig.rec", tmp);
+	unlink(rec);
+	double t0 = now_s();
+	pid_t pid = spawn("signals", ARGS("--camera", "sim", "--dest", dest, "--set", "camera.payload=stripes", "--record", rec));
+	receive(fd, -1, r, 0.8, t0);
+	kill(pid, SIGTERM);
+	double t = now_s();
+	CHECK_EQ(wait_exit(pid, 3), 0, "SIGTERM: clean exit");
+	CHECK(now_s() - t < 1.0, "shut down within 1 s");
+	CHECK(stat(rec, &st) == 0 && st.st_size > 1000, "the recording was finished and renamed into place");
+	pid = spawn("signals_int", ARGS("--camera", "sim", "--dest", dest));
+	usleep(500000);
+	kill(pid, SIGINT);
+	CHECK_EQ(wait_exit(pid, 3), 0, "SIGINT: clean exit");
+	/* The SIGTERM recording replays. */
+	pid = spawn("signals_replay", ARGS("--replay", rec, "--dest", dest));
+	CHECK_EQ(wait_exit(pid, 10), 0, "the recording of an interrupted run replays");
+	close(fd);
+	rx_free(r);
+}
+
+static int same_file(const char *a, const char *b, const char *what)
+{
+	char *x = slurp(a), *y = slurp(b);
+	int same = strlen(x) > 0 && !strcmp(x, y);
+	if (!same) {
+		size_t i = 0;
+		while (x[i] && x[i] == y[i])
+			i++;
+		CHECK(same, "%s: %s and %s differ at byte %zu (%zu vs %zu bytes)", what, a, b, i, strlen(x), strlen(y));
+	}
+	free(x);
+	free(y);
+	return same;
+}
+
+static void mode_record_replay(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64], rec[400], live[400], rep[400];
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	/* Legend: payload, seconds, script. */
+	static const char *const cases[][3] = { { "stripes", "1.5", "punches" }, { "image", "0.6", "walk" } };
+	for (int i = 0; i < 2; i++) {
+		char pay[64], scr[64];
+		snprintf(rec, sizeof(rec), "%s/rr%d.rec", tmp, i);
+		snprintf(live, sizeof(live), "%s/rr%d.live", tmp, i);
+		snprintf(rep, sizeof(rep), "%s/rr%d.replay", tmp, i);
+		snprintf(pay, sizeof(pay), "camera.payload=%s", cases[i][0]);
+		snprintf(scr, sizeof(scr), "%s", cases[i][2]);
+		/* A late burst and a stopped camera make partial groups part of what must replay. */
+		pid_t pid = spawn("rr_live", ARGS("--camera", "sim", "--script", scr, "--dest", dest, "--seconds", cases[i][1],
+						  "--set", pay, "--set", "camera.faults=late:0:0.3:0.2:9;stop:2:0.4:0.1", "--record",
+						  rec, "--dump-frames", live));
+		CHECK_EQ(wait_exit(pid, 10), 0, "live run");
+		pid = spawn("rr_replay", ARGS("--replay", rec, "--dest", dest, "--dump-frames", rep));
+		CHECK_EQ(wait_exit(pid, 20), 0, "replay");
+		same_file(live, rep, cases[i][0]);
+		char *d = slurp(live);
+		int lines = 0;
+		for (char *p = d; *p; p++)
+			lines += *p == '\n';
+		CHECK(lines >= (i ? 50 : 140), "%s: %d frames compared", cases[i][0], lines);
+		free(d);
+		unlink(rec);
+	}
+	close(fd);
+}
+
+static void mode_golden(const char *fixtures)
+{
+	char rec[400], gold[400], out[400], dest[64];
+	int port = 0, fd = udp_bind(&port);
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(rec, sizeof(rec), "%s/golden.rec", fixtures);
+	snprintf(gold, sizeof(gold), "%s/golden.frames", fixtures);
+	snprintf(out, sizeof(out), "%s/golden.out", tmp);
+	pid_t pid = spawn("golden", ARGS("--replay", rec, "--dest", dest, "--dump-frames", out));
+	CHECK_EQ(wait_exit(pid, 20), 0, "replay of the golden recording");
+	same_file(gold, out, "golden marker frames (scripts/regen-capd-goldens regenerates them)");
+	close(fd);
+}
+
+static void expect_fail(const char *name, const char *const *args, int code, const char *part1, const char *part2)
+{
+	pid_t pid = spawn(name, args);
+	int rc = wait_exit(pid, 10);
+	char *log = errlog(name);
+	size_t lines = 0;
+	for (char *p = log; *p; p++)
+		lines += *p == '\n';
+	CHECK(code ? rc == code : rc != 0, "%s: exit %d, want %d", name, rc, code);
+	CHECK(lines == 1, "%s: %zu lines on stderr, want one: %s", name, lines, log);
+	CHECK_HAS(log, part1, name);
+	if (part2)
+		CHECK_HAS(log, part2, name);
+	free(log);
+}
+
+static void mode_bad_input(const char *fixtures)
+{
+	char conf[400], cal[400], rec[400], golden[400], cmd[1400];
+	snprintf(conf, sizeof(conf), "%s/bad.conf", tmp);
+	write_file(conf, "[camera]\nfps = 100\nthreshold = 300\n");
+	expect_fail("bad_conf", ARGS("-c", conf), 2, "bad.conf:3:", "camera.threshold");
+	expect_fail("bad_conf_check", ARGS("-c", conf, "--check-config"), 2, "bad.conf:3:", "1..254");
+	write_file(conf, "[camera]\nfps 100\n");
+	expect_fail("bad_conf_syntax", ARGS("-c", conf), 2, "bad.conf:2:", "INI");
+	expect_fail("missing_conf", ARGS("-c", "/nonexistent/capd.conf"), 2, "/nonexistent/capd.conf", NULL);
+	snprintf(cal, sizeof(cal), "%s/bad_cal.json", tmp);
+	write_file(cal, "{\"format\":\"doppel-calibration\",\"version\":1,\"cameras\":[{\"id\":0}]}");
+	expect_fail("bad_calibration", ARGS("--camera", "sim", "--calibration", cal, "--seconds", "0.1"), 2, "bad_cal.json",
+		    NULL);
+	write_file(cal, "{ not json");
+	expect_fail("bad_calibration_json", ARGS("--camera", "sim", "--calibration", cal, "--seconds", "0.1"), 2,
+		    "bad_cal.json", NULL);
+	snprintf(golden, sizeof(golden), "%s/golden.rec", fixtures);
+	snprintf(rec, sizeof(rec), "%s/bad.rec", tmp);
+	/* Truncated recording: replays up to the damage, then says where. */
+	snprintf(cmd, sizeof(cmd), "head -c 100000 %s > %s", golden, rec);
+	CHECK(system(cmd) == 0, "truncate");
+	expect_fail("bad_recording_truncated", ARGS("--replay", rec, "--dest", "127.0.0.1:9", "--log-level", "error"), 1, "bad.rec: record",
+		    "truncated");
+	snprintf(cmd, sizeof(cmd), "cp %s %s && printf '\\377' | dd of=%s bs=1 seek=60000 conv=notrunc 2>/dev/null", golden,
+		 rec, rec);
+	CHECK(system(cmd) == 0, "flip");
+	expect_fail("bad_recording_flipped", ARGS("--replay", rec, "--dest", "127.0.0.1:9", "--log-level", "error"), 1, "bad.rec", "CRC");
+	write_file(rec, "this is not a recording at all, just text........");
+	expect_fail("bad_recording_magic", ARGS("--replay", rec, "--dest", "127.0.0.1:9"), 2, "bad.rec", "magic");
+	expect_fail("bad_option", ARGS("--fps", "0"), 2, "camera.fps", "1..250");
+	expect_fail("bad_seconds", ARGS("--seconds", "soon"), 2, "--seconds", NULL);
+	expect_fail("bad_script", ARGS("--script", "moonwalk"), 2, "camera.script", "perform|idle");
+	expect_fail("bad_faults", ARGS("--set", "camera.faults=stop:9:1:1"), 2, "camera.faults", NULL);
+	expect_fail("bad_dest", ARGS("--dest", "localhost", "--seconds", "0.1"), 2, "network.dest", "HOST:PORT");
+	expect_fail("unknown_key", ARGS("--set", "camera.colour=red"), 2, "camera.colour", "unknown key");
+	expect_fail("bad_frames", ARGS("--frames", "/nonexistent/frames"), 2, "/nonexistent/frames", NULL);
+}
+
+/* ---- control ---------------------------------------------------------------- */
+
+static int tcp_connect(int port)
+{
+	struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK),
+				 .sin_port = htons((uint16_t)port) };
+	for (int i = 0; i < 100; i++) {
+		int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+		if (!connect(fd, (struct sockaddr *)&a, sizeof(a)))
+			return fd;
+		close(fd);
+		usleep(20000);
+	}
+	return -1;
+}
+
+static int read_full(int fd, uint8_t *buf, size_t n)
+{
+	size_t off = 0;
+	while (off < n) {
+		struct pollfd p = { fd, POLLIN, 0 };
+		if (poll(&p, 1, 3000) <= 0)
+			return -1;
+		ssize_t r = recv(fd, buf + off, n - off, 0);
+		if (r <= 0)
+			return -1;
+		off += (size_t)r;
+	}
+	return 0;
+}
+
+/* Reads one message into buf (cap), returns its length or -1. */
+static int read_msg(int fd, uint8_t *buf, size_t cap)
+{
+	uint32_t plen;
+	if (read_full(fd, buf, DOPPEL_WIRE_HEADER_SIZE))
+		return -1;
+	plen = (uint32_t)buf[16] | (uint32_t)buf[17] << 8 | (uint32_t)buf[18] << 16 | (uint32_t)buf[19] << 24;
+	if (DOPPEL_WIRE_HEADER_SIZE + plen > cap || read_full(fd, buf + DOPPEL_WIRE_HEADER_SIZE, plen))
+		return -1;
+	return (int)(DOPPEL_WIRE_HEADER_SIZE + plen);
+}
+
+static uint8_t rbuf[70000];
+
+/* Sends msg, returns the response status (and its body in body). Image
+ * chunks before the response are counted in *chunks. */
+static int exchange(int fd, const struct control_key *k, const uint8_t *msg, size_t len, char *body, size_t blen,
+		    int *chunks)
+{
+	struct doppel_control resp;
+	struct doppel_header h;
+	if (send(fd, msg, len, MSG_NOSIGNAL) != (ssize_t)len)
+		return -1;
+	for (;;) {
+		int n = read_msg(fd, rbuf, sizeof(rbuf));
+		if (n < 0 || doppel_wire_peek(rbuf, (size_t)n, &h, NULL))
+			return -1;
+		if (h.type == DOPPEL_MSG_IMAGE_CHUNK) {
+			if (chunks)
+				(*chunks)++;
+			continue;
+		}
+		if (doppel_wire_decode_control(rbuf, (size_t)n, &h, &resp, NULL) || h.type != DOPPEL_MSG_CONTROL_RESPONSE)
+			return -1;
+		CHECK(control_tag_ok(k, rbuf, (size_t)n), "response signed with the key");
+		snprintf(body, blen, "%.*s", (int)resp.body_length, resp.body ? (const char *)resp.body : "");
+		return resp.status;
+	}
+}
+
+static int command(int fd, const struct control_key *k, uint32_t counter, int cmd, const char *jbody, char *out,
+		   size_t olen)
+{
+	uint8_t msg[70000];
+	int n = control_encode(k, msg, sizeof(msg), DOPPEL_MSG_CONTROL_REQUEST, 1, 0, (uint16_t)cmd, 0, counter, jbody,
+			       jbody ? (uint32_t)strlen(jbody) : 0);
+	return exchange(fd, k, msg, (size_t)n, out, olen, NULL);
+}
+
+static void mode_control(void)
+{
+	struct control_key k = { .len = 32 }, wrong = { .len = 32 };
+	char keyf[400], badkeyf[400], listen_s[64], dest[64], body[4096], cal[400];
+	int port = 0, ufd = udp_bind(&port), cport = 0;
+	uint8_t msg[4096], saved[4096];
+	int n, saved_len;
+
+	if (sodium_init() < 0)
+		return;
+	randombytes_buf(k.key, 32);
+	memcpy(wrong.key, k.key, 32);
+	wrong.key[7] ^= 1;
+	snprintf(keyf, sizeof(keyf), "%s/capd.key", tmp);
+	int kfd = open(keyf, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+	CHECK(write(kfd, k.key, 32) == 32, "key file");
+	close(kfd);
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	/* A free TCP port for the control channel. */
+	{
+		int s = socket(AF_INET, SOCK_STREAM, 0);
+		struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK) };
+		socklen_t al = sizeof(a);
+		bind(s, (struct sockaddr *)&a, sizeof(a));
+		getsockname(s, (struct sockaddr *)&a, &al);
+		cport = ntohs(a.sin_port);
+		close(s);
+	}
+	snprintf(listen_s, sizeof(listen_s), "127.0.0.1:%d", cport);
+	/* A key others can read is refused at start. */
+	snprintf(badkeyf, sizeof(badkeyf), "%s/open.key", tmp);
+	kfd = open(badkeyf, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	CHECK(write(kfd, k.key, 32) == 32, "open key file");
+	close(kfd);
+	chmod(badkeyf, 0644);
+	expect_fail("control_open_key", ARGS("--camera", "sim", "--dest", dest, "--control", listen_s, "--key", badkeyf), 2,
+		    "open.key", "chmod 600");
+
+	snprintf(cal, sizeof(cal), "%s/cal.json", tmp);
+	pid_t pid = spawn("control", ARGS("--camera", "sim", "--dest", dest, "--control", listen_s, "--key", keyf,
+					  "--seconds", "6", "--write-calibration", cal, "--set",
+					  "vision.calibration=", "--log-level", "info"));
+	int fd = tcp_connect(cport);
+	CHECK(fd >= 0, "connect to the control channel");
+	if (fd < 0) {
+		wait_exit(pid, 8);
+		return;
+	}
+	CHECK_EQ(command(fd, &k, 10, CONTROL_STATUS, NULL, body, sizeof(body)), CONTROL_OK, "status");
+	CHECK_HAS(body, "\"threshold\":32", "threshold before");
+	char before[4096];
+	snprintf(before, sizeof(before), "%s", body);
+
+	/* Wrong key, replayed message, malformed and stale-counter requests:
+	 * each rejected with its status, and the state does not change. */
+	n = control_encode(&wrong, msg, sizeof(msg), DOPPEL_MSG_CONTROL_REQUEST, 1, 0, CONTROL_SET_THRESHOLD, 0, 11,
+			   "{\"value\":77}", 12);
+	CHECK_EQ(exchange(fd, &k, msg, (size_t)n, body, sizeof(body), NULL), CONTROL_E_AUTH, "wrong key rejected");
+	saved_len = control_encode(&k, saved, sizeof(saved), DOPPEL_MSG_CONTROL_REQUEST, 1, 0, CONTROL_SET_EXPOSURE, 0, 12,
+				   "{\"value\":1500}", 14);
+	CHECK_EQ(exchange(fd, &k, saved, (size_t)saved_len, body, sizeof(body), NULL), CONTROL_OK, "set exposure");
+	CHECK_EQ(exchange(fd, &k, saved, (size_t)saved_len, body, sizeof(body), NULL), CONTROL_E_REPLAY,
+		 "the same bytes again: replay rejected");
+	CHECK_EQ(command(fd, &k, 12, CONTROL_SET_THRESHOLD, "{\"value\":78}", body, sizeof(body)), CONTROL_E_REPLAY,
+		 "a fresh message with an old counter rejected");
+	n = control_encode(&k, msg, sizeof(msg), DOPPEL_MSG_CONTROL_REQUEST, 1, 0, CONTROL_SET_THRESHOLD, 0, 13,
+			   "{\"value\":79}", 12);
+	msg[n - 2] ^= 0x40; /* tampered in transit, CRC now wrong */
+	CHECK_EQ(exchange(fd, &k, msg, (size_t)n, body, sizeof(body), NULL), CONTROL_E_MALFORMED, "corrupt message rejected");
+	CHECK_EQ(command(fd, &k, 14, CONTROL_SET_THRESHOLD, "{\"value\":999}", body, sizeof(body)), CONTROL_E_VALUE,
+		 "out-of-range value rejected");
+	CHECK_EQ(command(fd, &k, 15, CONTROL_UPLOAD_CALIBRATION, "{\"format\":\"nope\"}", body, sizeof(body)),
+		 CONTROL_E_VALUE, "bad calibration upload rejected");
+	CHECK_EQ(command(fd, &k, 16, CONTROL_STATUS, NULL, body, sizeof(body)), CONTROL_OK, "status after the rejects");
+	CHECK_HAS(body, "\"threshold\":32", "threshold unchanged by the rejected commands");
+	CHECK_HAS(body, "\"exposure_us\":1500", "the one good command applied");
+	{
+		/* Only frames_sent/groups/fps/counter move; the settings are the same. */
+		const char *keys[] = { "\"threshold\":", "\"fps_set\":", "\"calibration_fx0\":", "\"recording\":", "\"masked\":" };
+		for (size_t i = 0; i < sizeof(keys) / sizeof(keys[0]); i++) {
+			const char *a = strstr(before, keys[i]), *b = strstr(body, keys[i]);
+			CHECK(a && b && !strncmp(a, b, strcspn(a, ",}")), "%s unchanged", keys[i]);
+		}
+	}
+	/* Garbage on the stream: rejected and the connection closed. */
+	{
+		int g = tcp_connect(cport);
+		const char junk[] = "GET / HTTP/1.0\r\n\r\nxxxxxxxxxxxxxxxxxxxx";
+		CHECK(send(g, junk, sizeof(junk), MSG_NOSIGNAL) > 0, "send junk");
+		int m = read_msg(g, rbuf, sizeof(rbuf));
+		struct doppel_control resp;
+		CHECK(m > 0 && !doppel_wire_decode_control(rbuf, (size_t)m, NULL, &resp, NULL) && resp.status == CONTROL_E_MALFORMED,
+		      "junk answered as malformed");
+		close(g);
+	}
+	CHECK_EQ(command(fd, &k, 20, CONTROL_SET_THRESHOLD, "{\"value\":40}", body, sizeof(body)), CONTROL_OK,
+		 "good set-threshold");
+	CHECK_EQ(command(fd, &k, 21, CONTROL_STATUS, NULL, body, sizeof(body)), CONTROL_OK, "status");
+	CHECK_HAS(body, "\"threshold\":40", "threshold changed by the authenticated command");
+	/* Snapshot: one image per camera, in chunks, then the response. */
+	{
+		int chunks = 0;
+		n = control_encode(&k, msg, sizeof(msg), DOPPEL_MSG_CONTROL_REQUEST, 1, 0, CONTROL_SNAPSHOT, 0, 22, NULL, 0);
+		CHECK_EQ(exchange(fd, &k, msg, (size_t)n, body, sizeof(body), &chunks), CONTROL_OK, "snapshot");
+		CHECK_EQ(chunks, 3 * ((640 * 480 + 32767) / 32768), "image chunks of three 640x480 images");
+	}
+	/* Calibration upload with no vision.calibration file: refused, kept. */
+	{
+		char *text = slurp(cal);
+		CHECK(strlen(text) > 100, "written calibration");
+		CHECK_EQ(command(fd, &k, 23, CONTROL_UPLOAD_CALIBRATION, text, body, sizeof(body)), CONTROL_E_FAILED,
+			 "upload without a calibration file to keep it in");
+		free(text);
+	}
+	CHECK_EQ(command(fd, &k, 24, CONTROL_LEARN_MASK, "{\"value\":5}", body, sizeof(body)), CONTROL_OK, "learn mask");
+	usleep(200000);
+	CHECK_EQ(command(fd, &k, 25, CONTROL_STATUS, NULL, body, sizeof(body)), CONTROL_OK, "status");
+	CHECK_HAS(body, "\"masked\":1", "mask learnt");
+	close(fd);
+	CHECK_EQ(wait_exit(pid, 8), 0, "daemon exit code");
+	char *log = errlog("control");
+	CHECK_HAS(log, "request rejected: HMAC tag does not match", "bad auth logged");
+	CHECK_HAS(log, "request rejected: counter", "replay logged");
+	free(log);
+	close(ufd);
+}
+
+int main(int argc, char **argv)
+{
+	if (argc < 3) {
+		fprintf(stderr, "usage: %s DOPPEL_CAPD MODE [FIXTURES]\n", argv[0]);
+		return 2;
+	}
+	capd = argv[1];
+	snprintf(tmp, sizeof(tmp), "/tmp/capd_daemon_test_%s_%ld", argv[2], (long)getpid());
+	mkdir(tmp, 0700);
+	const char *fixtures = argc > 3 ? argv[3] : "tests/fixtures/firmware/capd";
+	if (!strcmp(argv[2], "stream")) mode_stream();
+	else if (!strcmp(argv[2], "faults-stop")) mode_faults_stop();
+	else if (!strcmp(argv[2], "faults-late")) mode_faults_late();
+	else if (!strcmp(argv[2], "client")) mode_client();
+	else if (!strcmp(argv[2], "reload")) mode_reload();
+	else if (!strcmp(argv[2], "signals")) mode_signals();
+	else if (!strcmp(argv[2], "record-replay")) mode_record_replay();
+	else if (!strcmp(argv[2], "golden")) mode_golden(fixtures);
+	else if (!strcmp(argv[2], "bad-input")) mode_bad_input(fixtures);
+	else if (!strcmp(argv[2], "control")) mode_control();
+	else {
+		fprintf(stderr, "unknown mode %s\n", argv[2]);
+		return 2;
+	}
+	if (!check_failures) {
+		char cmd[400];
+		snprintf(cmd, sizeof(cmd), "rm -rf %s", tmp);
+		if (system(cmd))
+			fprintf(stderr, "could not remove %s\n", tmp);
+	} else {
+		fprintf(stderr, "logs kept in %s\n", tmp);
+	}
+	CHECK_DONE();
+}

@@ -17,6 +17,14 @@ doppel_add_library(sim
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
   LIBS doppel::vision m)
 
+# Hardware protocol codecs (pure C: no libusb, libgpiod or sockets): the
+# booth bus messages and the candump log format, the FLEX3/TrackIR-family
+# command and stripe tables, the sync-pulse schedule.
+doppel_add_library(hw
+  SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c src/hal/flex3_proto.c src/hal/sync_sched.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS doppel::vision m)
+
 # Hardware abstraction: ops tables per device kind (cam, sync, bus), the
 # backend registry and the simulated twins. With DOPPEL_HW_BACKENDS (top
 # level option) the real backends are built too: each appends its sources to
@@ -25,9 +33,35 @@ doppel_add_library(sim
 # DOPPEL_HAL_DEFINES, which puts it in the list in src/hal/registry.c.
 set(DOPPEL_HAL_SOURCES src/hal/registry.c src/hal/cam.c src/hal/sync.c src/hal/bus.c
   src/hal/cam_sim.c src/hal/cam_images.c src/hal/sync_sim.c)
-set(DOPPEL_HAL_LIBS doppel::vision doppel::sim doppel_tools_common Threads::Threads m)
+set(DOPPEL_HAL_LIBS doppel::vision doppel::sim doppel::hw doppel_tools_common Threads::Threads m)
 find_package(Threads REQUIRED)
 set(DOPPEL_HAL_DEFINES "")
+# The booth bus's twin (socketpair, candump replay) and the candump
+# recorder: no hardware, always built.
+doppel_add_library(hal_bus_sim
+  SOURCES src/hal/sim/bus_sim.c src/hal/bus_record.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+  LIBS doppel::hw Threads::Threads)
+list(APPEND DOPPEL_HAL_LIBS doppel::hal_bus_sim)
+list(APPEND DOPPEL_HAL_DEFINES DOPPEL_HAVE_BUS_SIM)
+# sd_notify for the systemd unit (no libsystemd: one datagram).
+doppel_add_library(notify
+  SOURCES src/hal/linux/notify.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The real backends: flex3 cameras (libusb), gpiod sync/strobe (libgpiod
+# 1.6), SocketCAN booth bus (kernel headers only).
+if(DOPPEL_HW_BACKENDS)
+  pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+  pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
+  pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
+  doppel_add_library(hal_linux
+    SOURCES src/hal/linux/bus_socketcan.c src/hal/linux/sync_gpiod.c
+            src/hal/linux/cam_flex3.c src/hal/linux/flex3_firmware.c
+    PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
+    LIBS doppel::hw PkgConfig::LIBUSB PkgConfig::GPIOD PkgConfig::SODIUM Threads::Threads)
+  list(APPEND DOPPEL_HAL_LIBS doppel::hal_linux)
+  list(APPEND DOPPEL_HAL_DEFINES DOPPEL_HAVE_SOCKETCAN DOPPEL_HAVE_GPIOD DOPPEL_HAVE_LIBUSB)
+endif()
 doppel_add_library(hal
   SOURCES ${DOPPEL_HAL_SOURCES}
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src

@@ -74,10 +74,11 @@ target_compile_definitions(doppel_hal PRIVATE ${DOPPEL_HAL_DEFINES} _GNU_SOURCE)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 doppel_add_library(capd
-  SOURCES src/app/assembler.c src/app/config.c src/app/core.c src/app/control.c src/app/recording.c
-          src/app/session.c src/app/log.c src/app/daemon.c
+  SOURCES src/app/assembler.c src/app/booth.c src/app/config.c src/app/core.c src/app/control.c
+          src/app/recording.c src/app/session.c src/app/log.c src/app/daemon.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS doppel::hal doppel::vision doppel::common PkgConfig::INIH PkgConfig::SODIUM PkgConfig::CJSON)
+  LIBS doppel::hal doppel::hw doppel::notify doppel::vision doppel::common PkgConfig::INIH PkgConfig::SODIUM
+       PkgConfig::CJSON)
 target_compile_definitions(doppel_capd PRIVATE _GNU_SOURCE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_executable(doppel-capd apps/doppel_capd.c)
 target_link_libraries(doppel-capd PRIVATE doppel::capd)

@@ -53,6 +53,10 @@ struct capd_config {
 	char control_listen[CONFIG_STR_MAX];
 	char control_key_file[CONFIG_STR_MAX];
 	int control_max_clients;
+	/* [bus] */
+	char bus_backend[32];        /* "" = no booth bus */
+	char bus_ifname[CONFIG_STR_MAX];
+	char bus_record[CONFIG_STR_MAX];
 	/* [record] */
 	char record_file[CONFIG_STR_MAX];
 	char record_notes[CONFIG_STR_MAX];

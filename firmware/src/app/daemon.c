@@ -24,6 +24,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "app/booth.h"
 #include "app/config.h"
 #include "app/control.h"
 #include "app/core.h"
@@ -31,7 +32,10 @@
 #include "app/recording.h"
 #include "app/session.h"
 #include "doppel/wire.h"
+#include "hal/booth_bus.h"
+#include "hal/bus_record.h"
 #include "hal/cam_sim.h"
+#include "hal/linux/notify.h"
 #include "hal/registry.h"
 #include "sim/performer.h"
 #include "vision/calib_json.h"
@@ -72,6 +76,12 @@ struct daemon {
 	const struct sync_ops *syncops;
 	struct sync_dev *sync;
 	struct rec_reader *reader;
+	const struct bus_ops *busops;
+	struct bus_dev *bus;
+	struct booth_link booth;
+	int busfd; /* 5 Hz heartbeat timer */
+	uint32_t bus_ticks;
+	uint64_t watchdog_ns, t_watchdog;
 	/* vision */
 	struct markerset ms;
 	char *ms_text;
@@ -297,6 +307,12 @@ static int build_config(const struct daemon *d, struct capd_config *c, char *err
 			 registry_names("sync", names, sizeof(names)));
 		return -EINVAL;
 	}
+	if (c->bus_backend[0] && !registry_bus(c->bus_backend)) {
+		char names[128];
+		snprintf(err, errlen, "bus.backend: '%s' is not one of %s (or empty for none)", c->bus_backend,
+			 registry_names("bus", names, sizeof(names)));
+		return -EINVAL;
+	}
 	if (c->camera_faults[0]) {
 		struct cam_sim_fault f[8];
 		if ((rc = cam_sim_parse_faults(c->camera_faults, CAM_MAX_CAMERAS, f, 8, err, errlen)) < 0)
@@ -498,6 +514,7 @@ static void emit_frames(struct daemon *d)
 			uint64_t t = now_ns();
 			lat_add(&d->lat_sync, t - tm.t_sync_ns);
 			lat_add(&d->lat_ready, t > tm.t_ready_ns ? t - tm.t_ready_ns : 0);
+			booth_link_frame(&d->booth, &mf, t, (double)(t - tm.t_sync_ns) * 1e-6);
 		}
 		d->frames_sent++;
 		if (partial) {
@@ -1147,6 +1164,146 @@ static void reload(struct daemon *d)
 	log_at(LOG_INFO, "config", "reloaded %s", d->cfg_path);
 }
 
+/* ---- booth bus -------------------------------------------------------------- */
+
+static int open_bus(struct daemon *d, char *err, size_t errlen)
+{
+	struct bus_config bc;
+	size_t nids;
+	const uint32_t *ids = booth_bus_rx_ids(&nids);
+	int rc;
+
+	if (!d->cfg.bus_backend[0])
+		return 0;
+	d->busops = registry_bus(d->cfg.bus_backend);
+	bus_config_default(&bc);
+	snprintf(bc.ifname, sizeof(bc.ifname), "%.127s", d->cfg.bus_ifname);
+	for (size_t i = 0; i < nids && i < BUS_MAX_FILTERS; i++) {
+		bc.filters[i].id = ids[i];
+		bc.filters[i].mask = 0x7FF;
+		bc.nfilters++;
+	}
+	if ((rc = d->busops->open(&d->bus, &bc, err, errlen)))
+		return rc;
+	if (d->cfg.bus_record[0]) {
+		struct bus_dev *wrapped;
+		/* The log names the interface; a replayed bus has none: "vcan0". */
+		const char *iface = strchr(d->cfg.bus_ifname, ':') || strlen(d->cfg.bus_ifname) > 16 ? "vcan0" : d->cfg.bus_ifname;
+		if ((rc = bus_record_wrap(&wrapped, d->bus, d->cfg.bus_record, iface, err, errlen))) {
+			d->busops->close(d->bus);
+			d->bus = NULL;
+			return rc;
+		}
+		d->bus = wrapped;
+	}
+	d->busfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	struct itimerspec its = { .it_interval = { 0, (long)BOOTH_HEARTBEAT_PERIOD_NS },
+				  .it_value = { 0, (long)BOOTH_HEARTBEAT_PERIOD_NS } };
+	if (d->busfd < 0 || timerfd_settime(d->busfd, 0, &its, NULL)) {
+		snprintf(err, errlen, "bus: timerfd: %s", strerror(errno));
+		return -errno;
+	}
+	log_at(LOG_INFO, "bus", "booth bus on %s (%s)", d->cfg.bus_ifname, d->cfg.bus_backend);
+	return 0;
+}
+
+static void bus_send(struct daemon *d, const struct bus_frame *f)
+{
+	uint32_t sup;
+	int rc = d->bus->ops->send(d->bus, f);
+	if (rc && log_limit_allow(&d->lim_send, now_ns(), d->cfg.log_frame_rate, &sup))
+		log_at(LOG_WARN, "bus", "send 0x%03x: %s (%u more suppressed)", f->id, strerror(-rc), sup);
+}
+
+static void bus_tick(struct daemon *d)
+{
+	struct core_status cs;
+	struct bus_frame f;
+	char err[160];
+	uint64_t t = now_ns(), x;
+	if (read(d->busfd, &x, sizeof(x)) <= 0)
+		return;
+	core_status(d->sess.core, &cs);
+	struct booth_heartbeat hb;
+	booth_link_heartbeat(&d->booth, &cs, t - d->t_start, &hb);
+	if (!booth_bus_encode_heartbeat(&hb, &f, err, sizeof(err)))
+		bus_send(d, &f);
+	if (++d->bus_ticks % (uint32_t)(BOOTH_STATUS_PERIOD_NS / BOOTH_HEARTBEAT_PERIOD_NS) == 0) {
+		struct booth_status st;
+		booth_link_status(&d->booth, &cs, d->cfg.camera_fps, t, &st);
+		if (booth_bus_encode_status(&st, &f, err, sizeof(err)))
+			log_at(LOG_WARN, "bus", "status not sent: %s", err);
+		else
+			bus_send(d, &f);
+	}
+}
+
+static void bus_command(struct daemon *d, const struct booth_command *c)
+{
+	char text[96];
+	int rc = 0;
+	booth_bus_command_str(c, text, sizeof(text));
+	switch (c->kind) {
+	case BOOTH_CMD_GAME:
+		d->booth.in_game = c->u.game.start;
+		d->booth.game_mode = c->u.game.mode;
+		break;
+	case BOOTH_CMD_ILLUMINATOR:
+		for (int i = 0; i < d->cal.ncams && !rc; i++)
+			if (!c->u.illuminator.camera_mask || (c->u.illuminator.camera_mask & (1u << i)))
+				rc = d->camops->set(d->cam, c->u.illuminator.camera_mask ? i : -1, CAM_PARAM_ILLUMINATION,
+						    c->u.illuminator.level_pct);
+		break;
+	case BOOTH_CMD_TEST_PATTERN:
+		if (c->u.test_pattern.pattern == BOOTH_PATTERN_STROBE_BLINK ||
+		    (c->u.test_pattern.pattern == BOOTH_PATTERN_SIM_PERFORMER && strcmp(d->camops->name, "sim")))
+			rc = -EOPNOTSUPP;
+		else
+			rc = d->camops->set(d->cam, -1, CAM_PARAM_TEST_PATTERN,
+					    c->u.test_pattern.pattern == BOOTH_PATTERN_CAMERA_ID);
+		break;
+	}
+	if (rc)
+		log_at(LOG_WARN, "bus", "booth command %s: %s with the %s cameras", text, strerror(-rc), d->camops->name);
+	else
+		log_at(LOG_INFO, "bus", "booth command %s", text);
+}
+
+static void bus_receive(struct daemon *d)
+{
+	struct bus_frame f;
+	struct booth_command c;
+	char err[160];
+	uint32_t sup;
+	int rc;
+	while ((rc = d->bus->ops->receive(d->bus, &f, 0)) == 1) {
+		uint64_t t = now_ns();
+		if (d->sess.rec && !d->sess.rec_error)
+			d->sess.rec_error = rec_write_can(d->sess.rec, t, &f);
+		rc = booth_bus_decode_command(&f, &c, err, sizeof(err));
+		if (rc == -EBADMSG) {
+			if (log_limit_allow(&d->lim_control, t, d->cfg.log_frame_rate, &sup))
+				log_at(LOG_WARN, "bus", "bad frame 0x%03x ignored: %s (%u more suppressed)", f.id, err, sup);
+		} else if (!rc) {
+			bus_command(d, &c);
+		}
+	}
+	if (rc < 0 && rc != -EAGAIN && log_limit_allow(&d->lim_control, now_ns(), d->cfg.log_frame_rate, &sup))
+		log_at(LOG_WARN, "bus", "receive: %s (%u more suppressed)", strerror(-rc), sup);
+}
+
+static void watchdog(struct daemon *d)
+{
+	uint64_t t;
+	if (!d->watchdog_ns)
+		return;
+	t = now_ns();
+	if (t - d->t_watchdog >= d->watchdog_ns / 2) {
+		notify_watchdog();
+		d->t_watchdog = t;
+	}
+}
+
 /* ---- loops ---------------------------------------------------------------- */
 
 static int deliver(void *ctx, const struct cam_frame *f)
@@ -1170,7 +1327,9 @@ static int handle_signal(struct daemon *d)
 	struct signalfd_siginfo si;
 	while (read(d->sigfd, &si, sizeof(si)) == (ssize_t)sizeof(si)) {
 		if (si.ssi_signo == SIGHUP) {
+			notify_reloading();
 			reload(d);
+			notify_ready();
 		} else {
 			log_at(LOG_INFO, "main", "%s: shutting down", si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
 			d->quit = 1;
@@ -1181,13 +1340,13 @@ static int handle_signal(struct daemon *d)
 
 static int live_loop(struct daemon *d)
 {
-	struct pollfd pfd[8 + MAX_CLIENTS];
+	struct pollfd pfd[10 + MAX_CLIENTS];
 	struct sync_event ev[16];
 	uint64_t t_end = d->seconds > 0 ? d->t_start + (uint64_t)(d->seconds * 1e9) : UINT64_MAX;
 	int rc;
 
 	while (!d->quit) {
-		int np = 0, i_sync, i_cam = -1, i_sig, i_stat, i_listen = -1, i_cl[MAX_CLIENTS];
+		int np = 0, i_sync, i_cam = -1, i_sig, i_stat, i_listen = -1, i_cl[MAX_CLIENTS], i_bus = -1, i_btick = -1;
 		uint64_t t = now_ns(), wake = core_next_deadline(d->sess.core);
 		struct timespec ts;
 		if (t >= t_end)
@@ -1201,6 +1360,10 @@ static int live_loop(struct daemon *d)
 		pfd[i_stat = np++] = (struct pollfd){ .fd = d->statusfd, .events = POLLIN };
 		if (d->listenfd >= 0)
 			pfd[i_listen = np++] = (struct pollfd){ .fd = d->listenfd, .events = POLLIN };
+		if (d->bus) {
+			pfd[i_bus = np++] = (struct pollfd){ .fd = d->bus->ops->poll_fd(d->bus), .events = POLLIN };
+			pfd[i_btick = np++] = (struct pollfd){ .fd = d->busfd, .events = POLLIN };
+		}
 		for (int k = 0; k < MAX_CLIENTS; k++) {
 			i_cl[k] = -1;
 			if (d->clients[k].fd >= 0)
@@ -1246,6 +1409,19 @@ static int live_loop(struct daemon *d)
 			if (read(d->statusfd, &x, sizeof(x)) > 0)
 				send_status(d);
 		}
+		if (i_bus >= 0 && (pfd[i_bus].revents & POLLIN))
+			bus_receive(d);
+		if (i_btick >= 0 && (pfd[i_btick].revents & POLLIN))
+			bus_tick(d);
+		if (pfd[i_stat].revents & POLLIN) {
+			struct core_status cs;
+			char line[128];
+			core_status(d->sess.core, &cs);
+			snprintf(line, sizeof(line), "%s, %.1f fps, %u marker frames", core_state_name(cs.state), cs.fps,
+				 (unsigned)d->frames_sent);
+			notify_status(line);
+		}
+		watchdog(d);
 		if (pfd[i_sig].revents & POLLIN)
 			handle_signal(d);
 		if (i_listen >= 0 && (pfd[i_listen].revents & POLLIN))
@@ -1371,7 +1547,7 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		fprintf(stderr, "doppel-capd: out of memory\n");
 		return 1;
 	}
-	d->udp = d->sigfd = d->statusfd = d->listenfd = -1;
+	d->udp = d->sigfd = d->statusfd = d->listenfd = d->busfd = -1;
 	for (int k = 0; k < MAX_CLIENTS; k++)
 		d->clients[k].fd = -1;
 	rc = parse_options(d, argc, argv, &check_only);
@@ -1474,6 +1650,11 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		code = 2;
 		goto out;
 	}
+	if (!d->replay && (rc = open_bus(d, err, sizeof(err)))) {
+		fprintf(stderr, "doppel-capd: bus %s: %s\n", d->cfg.bus_backend, err);
+		code = rc == -EINVAL ? 2 : 1;
+		goto out;
+	}
 	if (d->dump_path[0] && !(d->dump = fopen(d->dump_path, "w"))) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: %s\n", d->dump_path, strerror(errno));
 		goto out;
@@ -1515,7 +1696,11 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		}
 		log_at(LOG_INFO, "main", "streaming: %s cameras (%d), %s sync at %d Hz -> %s", d->camops->name, d->cal.ncams,
 		       d->syncops->name, d->cfg.camera_fps, d->cfg.network_dest);
+		d->watchdog_ns = notify_watchdog_usec() * 1000u;
+		d->t_watchdog = now_ns();
+		notify_ready();
 		code = live_loop(d);
+		notify_stopping();
 		d->syncops->stop(d->sync);
 		d->camops->stop(d->cam);
 	}
@@ -1557,6 +1742,10 @@ out:
 	if (d->cam)
 		d->camops->destroy(d->cam);
 	rec_reader_close(d->reader);
+	if (d->bus)
+		d->bus->ops->close(d->bus);
+	if (d->busfd >= 0)
+		close(d->busfd);
 	core_destroy(d->sess.core);
 	free(d->ms_text);
 	if (d->udp >= 0)

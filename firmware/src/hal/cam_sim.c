@@ -534,6 +534,14 @@ static int sim_set(struct cam_dev *d, int cam, enum cam_param p, int value)
 	case CAM_PARAM_TEST_PATTERN:
 		s->test_pattern = value != 0;
 		break;
+	case CAM_PARAM_ILLUMINATION:
+		/* The rig's IR light: the markers' brightness scales with it
+		 * (220 DN at 100 %). One light for the whole sim rig. */
+		if (value < 0 || value > 100)
+			rc = -EINVAL;
+		else
+			sim_booth_set_peak(s->booth, 220.0 * value / 100.0);
+		break;
 	case CAM_PARAM_PAYLOAD:
 		if (value != CAM_PAYLOAD_IMAGE && value != CAM_PAYLOAD_STRIPES)
 			rc = -EINVAL;

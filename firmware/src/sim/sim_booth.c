@@ -145,6 +145,14 @@ int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, 
 	return 0;
 }
 
+int sim_booth_set_peak(struct sim_booth *b, double peak)
+{
+	if (!(peak >= 0 && peak <= 255))
+		return -EINVAL;
+	b->p.peak = peak;
+	return 0;
+}
+
 int sim_booth_render_empty(struct sim_booth *b, uint8_t *const *frames)
 {
 	for (int c = 0; c < BOOTH_CAMERAS; c++) {

@@ -49,6 +49,10 @@ int sim_booth_render(struct sim_booth *b, double t, uint8_t *const *frames,
 int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, double t,
 			    uint8_t *const *frames, struct performer_frame *truth, int *views);
 
+/* Changes the marker brightness (DN, 0..255) of later renders: the
+ * illuminator level. 0 or -EINVAL. */
+int sim_booth_set_peak(struct sim_booth *b, double peak);
+
 /* Renders an empty booth (no performer; stray reflections and noise only),
  * as a camera sees it before the session: the frames to learn background
  * masks from. 0 or -EINVAL. */

@@ -80,7 +80,7 @@ add_dependencies(firmware_capd_daemon_test doppel-capd)
 if(TARGET doppel_sanitized_tests)
   add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
 endif()
-foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control)
+foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus)
   add_test(NAME firmware_capd_${mode}
     COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}
             ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd

@@ -1,8 +1,8 @@
 /* test_capd_daemon.c - doppel-capd end to end, the real binary with the sim
  * camera on loopback: streaming, the fault tests (a camera stopping for 2 s,
  * late frames, the client going away, config reloads, signals), record ->
- * replay, the golden recording, bad input files and options, and the
- * control channel (bad auth, replays and malformed messages change
+ * replay, the golden recording, bad input files and options, the booth
+ * bus (commands in, heartbeat and status out), and the control channel (bad auth, replays and malformed messages change
  * nothing). Each mode is one ctest test of a few seconds:
  *
  *   test_capd_daemon DOPPEL_CAPD MODE
@@ -23,6 +23,7 @@
 #include <unistd.h>
 
 #include "app/control.h"
+#include "hal/booth_bus.h"
 #include "capd_check.h"
 #include "doppel/wire.h"
 
@@ -531,6 +532,96 @@ static void mode_bad_input(const char *fixtures)
 	expect_fail("bad_frames", ARGS("--frames", "/nonexistent/frames"), 2, "/nonexistent/frames", NULL);
 }
 
+/* Parses "(T) IF ID#HEX" candump lines with this id into frames. */
+static int candump_frames(const char *log, uint32_t id, struct bus_frame *out, int cap)
+{
+	int n = 0;
+	for (const char *p = log; p && *p && n < cap; p = strchr(p, '\n') ? strchr(p, '\n') + 1 : NULL) {
+		unsigned fid;
+		char hex[32] = "";
+		if (sscanf(p, "(%*[0-9.]) %*s %x#%31[0-9A-Fa-f]", &fid, hex) < 1 || fid != id)
+			continue;
+		memset(&out[n], 0, sizeof(out[n]));
+		out[n].id = fid;
+		out[n].dlc = (uint8_t)(strlen(hex) / 2);
+		for (int i = 0; i < out[n].dlc && i < 8; i++) {
+			unsigned b;
+			sscanf(hex + 2 * i, "%2x", &b);
+			out[n].data[i] = (uint8_t)b;
+		}
+		n++;
+	}
+	return n;
+}
+
+static void mode_bus(void)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64], cmds[400], out[400], ifn[420], rec[420];
+	struct rx *r = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(cmds, sizeof(cmds), "%s/cmds.log", tmp);
+	snprintf(out, sizeof(out), "%s/bus.log", tmp);
+	/* The booth controller: start a game, lights off at 0.6 s, on at 1.4 s,
+	 * a test pattern and back, a malformed frame, stop the game. */
+	write_file(cmds, "(100.000000) can0 200#0103\n"
+			 "(100.600000) can0 201#0000\n"
+			 "(101.400000) can0 201#6400\n"
+			 "(101.600000) can0 202#0300\n"
+			 "(101.700000) can0 202#0000\n"
+			 "(101.800000) can0 201#FF00\n"
+			 "(101.900000) can0 200#0003\n");
+	snprintf(ifn, sizeof(ifn), "bus.ifname=replay:%s", cmds);
+	snprintf(rec, sizeof(rec), "bus.record=%s", out);
+	double t0 = now_s();
+	pid_t pid = spawn("bus", ARGS("--camera", "sim", "--dest", dest, "--seconds", "2.6", "--set", "bus.backend=sim",
+				      "--set", ifn, "--set", rec));
+	receive(fd, -1, r, 3.5, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	char *log = errlog("bus"), *can = slurp(out);
+	CHECK_HAS(log, "booth command game start mode 3", "game start applied");
+	CHECK_HAS(log, "booth command illuminator 0%", "lights off applied");
+	CHECK_HAS(log, "booth command test pattern camera_id", "test pattern applied");
+	CHECK_HAS(log, "bad frame 0x201 ignored", "malformed command rejected");
+	CHECK_HAS(log, "booth command game stop", "game stop applied");
+	struct bus_frame f[64];
+	int nhb = candump_frames(can, BOOTH_MSG_HEARTBEAT, f, 64), in_game = 0, bad = 0;
+	for (int i = 0; i < nhb; i++) {
+		struct booth_heartbeat hb;
+		if (booth_bus_decode_heartbeat(&f[i], &hb, NULL, 0))
+			bad++;
+		else
+			in_game += hb.state == BOOTH_BOX_IN_GAME;
+	}
+	CHECK(nhb >= 10 && nhb <= 15, "heartbeats at 5 Hz over 2.6 s: %d", nhb);
+	CHECK(!bad, "undecodable heartbeats: %d", bad);
+	CHECK(in_game >= 3, "heartbeats saying in game: %d", in_game);
+	int nst = candump_frames(can, BOOTH_MSG_STATUS, f, 64), ok = 0;
+	for (int i = 0; i < nst; i++) {
+		struct booth_status st;
+		ok += !booth_bus_decode_status(&f[i], &st, NULL, 0) && st.cameras_total == 3;
+	}
+	CHECK(nst >= 2 && ok == nst, "status messages: %d, %d decode with 3 cameras", nst, ok);
+	/* Lights off: the cameras see no markers; back on: they do. */
+	int dark = 0, lit_after = 0, after = 0;
+	for (int i = 0; i < r->n; i++) {
+		const struct doppel_marker_frame *m = &r->f[i];
+		int blobs = m->camera_blob_count[0] + m->camera_blob_count[1] + m->camera_blob_count[2];
+		dark += blobs == 0;
+		if (r->t_rx[i] > r->t_rx[r->n - 1] - 0.3) {
+			after++;
+			lit_after += blobs >= 15;
+		}
+	}
+	CHECK(dark >= 30, "frames with no blobs while the lights were off: %d", dark);
+	CHECK(after > 0 && lit_after >= after * 8 / 10, "frames with markers after the lights came back: %d of %d",
+	      lit_after, after);
+	free(log);
+	free(can);
+	close(fd);
+	rx_free(r);
+}
+
 /* ---- control ---------------------------------------------------------------- */
 
 static int tcp_connect(int port)
@@ -758,6 +849,7 @@ int main(int argc, char **argv)
 	else if (!strcmp(argv[2], "golden")) mode_golden(fixtures);
 	else if (!strcmp(argv[2], "bad-input")) mode_bad_input(fixtures);
 	else if (!strcmp(argv[2], "control")) mode_control();
+	else if (!strcmp(argv[2], "bus")) mode_bus();
 	else {
 		fprintf(stderr, "unknown mode %s\n", argv[2]);
 		return 2;

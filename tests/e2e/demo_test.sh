@@ -1,6 +1,7 @@
 #!/bin/sh
 # scripts/demo end to end on the programs already built (no install, no
-# build): the simulated box's markers all reach the solver, the
+# build): doppel-capd --camera sim streams to the live solver and all its
+# marker frames reach it, the
 # CMU walk streams with the 1 % loss asked for, the walk scores within the
 # accuracy bars, and the outputs are written.
 # usage: demo_test.sh BUILD_DIR   (run from the repository root)
@@ -15,7 +16,9 @@ cat "$tmp/log"
 want() { # legend, extended regex the log must match
 	if grep -Eq -- "$2" "$tmp/log"; then echo "ok   $1"; else echo "FAIL $1: no line matches '$2'"; fail=1; fi
 }
-want "box reconstructs and labels" "box: 900 camera images -> 300 marker frames, [0-9]+ markers reconstructed, [0-9]+ labelled"
+want "box streams, reconstructs and labels" "box: 900 camera images -> 300 marker frames \([0-9]+ partial\), [0-9]+ markers reconstructed, [0-9]+ labelled"
+want "box latency reported" "box: frames available -> datagram sent over 300 frames: p50 [0-9]+ us, p99 [0-9]+ us"
+if [ -s "$tmp/out/booth/calibration.json" ]; then echo "ok   rig calibration written for the host"; else echo "FAIL no booth/calibration.json"; fail=1; fi
 # The two streams' receiver lines, in order: the booth's (all 300 frames,
 # 1 % slack for a starved CI machine) and the walk's (1 % loss asked for).
 grep 'received [0-9]* frames' "$tmp/log" >"$tmp/received"

@@ -102,7 +102,7 @@ struct daemon {
 	int quit, exit_code;
 	FILE *dump;
 	struct lat { uint32_t hist[LAT_BINS + 1]; uint64_t n; double max_us; } lat_ready, lat_sync;
-	uint64_t frames_sent, frames_partial;
+	uint64_t frames_sent, frames_partial, markers_sent, labelled_sent, max_frames;
 	uint32_t send_errors;
 	struct log_limit lim_partial, lim_send, lim_late, lim_control;
 	int recording_from_start;
@@ -144,6 +144,7 @@ static void usage(FILE *f)
 		"      --control HOST:PORT   listen for control commands here\n"
 		"      --key FILE            control channel key file (mode 0600)\n"
 		"      --seconds S           stop after S seconds (0 = run until SIGTERM/SIGINT)\n"
+		"      --max-frames N        stop after N marker frames\n"
 		"      --dump-frames FILE    also write each marker frame as a hex line (the\n"
 		"                            processing and send times zeroed) for golden tests\n"
 		"      --latency-report      print sync edge -> datagram sent percentiles at exit\n"
@@ -174,7 +175,7 @@ static int add_override(struct daemon *d, const char *key, const char *val)
 enum {
 	OPT_CHECK = 256, OPT_PRINT, OPT_LIST, OPT_CAMERA, OPT_SCRIPT, OPT_FRAMES, OPT_REPLAY, OPT_REALTIME,
 	OPT_DEST, OPT_FPS, OPT_CALIB, OPT_WRITE_CALIB, OPT_RECORD, OPT_CONTROL, OPT_KEY, OPT_SECONDS,
-	OPT_DUMP, OPT_LATENCY, OPT_SET, OPT_LOG,
+	OPT_DUMP, OPT_LATENCY, OPT_SET, OPT_LOG, OPT_MAX_FRAMES,
 };
 
 /* 0 = run, 1 = done (exit 0), -1 = bad options (exit 2). */
@@ -198,6 +199,7 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 		{ "control", required_argument, NULL, OPT_CONTROL },
 		{ "key", required_argument, NULL, OPT_KEY },
 		{ "seconds", required_argument, NULL, OPT_SECONDS },
+		{ "max-frames", required_argument, NULL, OPT_MAX_FRAMES },
 		{ "dump-frames", required_argument, NULL, OPT_DUMP },
 		{ "latency-report", no_argument, NULL, OPT_LATENCY },
 		{ "set", required_argument, NULL, OPT_SET },
@@ -249,6 +251,15 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 				return -1;
 			}
 			break;
+		case OPT_MAX_FRAMES: {
+			unsigned long long v = strtoull(optarg, &end, 10);
+			if (end == optarg || *end || optarg[0] == '-' || v < 1 || v > 1000000000ull) {
+				fprintf(stderr, "doppel-capd: --max-frames: '%s' is not a count 1..1e9\n", optarg);
+				return -1;
+			}
+			d->max_frames = v;
+			break;
+		}
 		case OPT_DUMP: snprintf(d->dump_path, sizeof(d->dump_path), "%s", optarg); break;
 		case OPT_LATENCY: d->latency_report = 1; break;
 		case OPT_SET: {
@@ -483,7 +494,7 @@ static void emit_frames(struct daemon *d)
 	uint8_t buf[DOPPEL_WIRE_HEADER_SIZE + 4096];
 	struct core_times tm;
 
-	while (core_next(d->sess.core, &mf, &tm)) {
+	while (!(d->max_frames && d->frames_sent >= d->max_frames) && core_next(d->sess.core, &mf, &tm)) {
 		struct doppel_header hdr = { 0 };
 		uint32_t sup;
 		int n, partial = 0;
@@ -517,6 +528,11 @@ static void emit_frames(struct daemon *d)
 			booth_link_frame(&d->booth, &mf, t, (double)(t - tm.t_sync_ns) * 1e-6);
 		}
 		d->frames_sent++;
+		d->markers_sent += mf.marker_count;
+		for (int i = 0; i < mf.marker_count; i++)
+			d->labelled_sent += mf.markers[i].label != DOPPEL_WIRE_LABEL_NONE;
+		if (d->max_frames && d->frames_sent >= d->max_frames)
+			d->quit = 1;
 		if (partial) {
 			d->frames_partial++;
 			if (log_limit_allow(&d->lim_partial, mf.t_sent_ns, d->cfg.log_frame_rate, &sup)) {
@@ -1708,8 +1724,9 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		fprintf(stderr, "doppel-capd: %s\n", err);
 		code = 1;
 	}
-	log_at(LOG_INFO, "main", "%llu marker frames sent, %llu partial", (unsigned long long)d->frames_sent,
-	       (unsigned long long)d->frames_partial);
+	log_at(LOG_INFO, "main", "%llu marker frames sent (%llu partial) with %llu markers, %llu labelled",
+	       (unsigned long long)d->frames_sent, (unsigned long long)d->frames_partial,
+	       (unsigned long long)d->markers_sent, (unsigned long long)d->labelled_sent);
 	if (d->latency_report && d->lat_sync.n) {
 		printf("doppel-capd: frames available -> datagram sent over %llu frames: p50 %.0f us, p99 %.0f us, max %.0f us\n",
 		       (unsigned long long)d->lat_ready.n, lat_pct(&d->lat_ready, 0.5), lat_pct(&d->lat_ready, 0.99),

@@ -111,6 +111,15 @@ if(DOPPEL_BENCH)
   endif()
 endif()
 
+# doppel-capd's latency (frames available / sync edge -> datagram sent),
+# the daemon run in-process with the sim camera.
+doppel_add_benchmark(bench_capd
+  SOURCES bench/bench_capd.cpp
+  LIBS doppel::capd)
+if(TARGET bench_capd)
+  target_compile_definitions(bench_capd PRIVATE DOPPEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # libFuzzer targets for what comes from outside: calibration and marker-set
 # files, and stripe records from cameras (clang + DOPPEL_FUZZ only).
 foreach(f calib markerset stripes)

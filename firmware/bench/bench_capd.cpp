@@ -67,6 +67,11 @@ void BM_CapdLatency_Stripes_Exposure200(benchmark::State &state)
 {
 	runDaemon(state, { "--set", "camera.payload=stripes", "--set", "camera.exposure_us=200" });
 }
+void BM_CapdLatency_Stripes_Realtime_Exposure200(benchmark::State &state)
+{
+	runDaemon(state, { "--set", "camera.payload=stripes", "--set", "camera.exposure_us=200", "--set",
+			   "frames.realtime_priority=50" });
+}
 void BM_CapdLatency_Images_Realtime_Exposure200(benchmark::State &state)
 {
 	runDaemon(state, { "--set", "camera.exposure_us=200", "--set", "frames.realtime_priority=50" });
@@ -79,5 +84,6 @@ BENCHMARK(BM_CapdLatency_Images_Realtime)->Arg(1000)->Iterations(1)->Unit(benchm
 BENCHMARK(BM_CapdLatency_Stripes)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CapdLatency_Stripes_Realtime)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CapdLatency_Stripes_Exposure200)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CapdLatency_Stripes_Realtime_Exposure200)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_CapdLatency_Images_Realtime_Exposure200)->Arg(1000)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

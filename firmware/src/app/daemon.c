@@ -1359,7 +1359,7 @@ static int live_loop(struct daemon *d)
 	struct pollfd pfd[10 + MAX_CLIENTS];
 	struct sync_event ev[16];
 	uint64_t t_end = d->seconds > 0 ? d->t_start + (uint64_t)(d->seconds * 1e9) : UINT64_MAX;
-	int rc;
+	int rc, end_of_source = 0;
 
 	while (!d->quit) {
 		int np = 0, i_sync, i_cam = -1, i_sig, i_stat, i_listen = -1, i_cl[MAX_CLIENTS], i_bus = -1, i_btick = -1;
@@ -1398,10 +1398,14 @@ static int live_loop(struct daemon *d)
 		}
 		if (pfd[i_sync].revents & POLLIN) {
 			int n = d->syncops->read(d->sync, ev, 16);
-			for (int i = 0; i < n; i++) {
+			for (int i = 0; i < n && !end_of_source; i++) {
+				/* A finite source says when it has nothing for a pulse:
+				 * that pulse never reaches the core. */
+				if (d->camops->trigger && d->camops->trigger(d->cam, &ev[i]) == -ENODATA) {
+					end_of_source = 1;
+					break;
+				}
 				session_sync(&d->sess, now_ns(), &ev[i]);
-				if (d->camops->trigger)
-					d->camops->trigger(d->cam, &ev[i]);
 			}
 		}
 		/* Software-triggered cameras may have the frames of the pulses
@@ -1409,13 +1413,24 @@ static int live_loop(struct daemon *d)
 		if (i_cam < 0 || (pfd[i_cam].revents & POLLIN) || d->camops->trigger) {
 			rc = d->camops->dispatch(d->cam, deliver, d);
 			if (rc == -ENODATA) {
-				log_at(LOG_INFO, "main", "%s: the source has no more frames; shutting down", d->cfg.camera_source);
-				d->quit = 1;
+				end_of_source = 1;
 			} else if (rc < 0) {
 				log_at(LOG_ERROR, "camera", "%s: %s", d->camops->name, strerror(-rc));
 			}
 		}
 		t = now_ns();
+		if (end_of_source) {
+			/* Nothing more will come: publish what is open (recorded as the
+			 * expiry at its deadline) and stop. */
+			uint64_t last = core_next_deadline(d->sess.core);
+			while (last != UINT64_MAX) {
+				session_expire(&d->sess, last);
+				emit_frames(d);
+				last = core_next_deadline(d->sess.core);
+			}
+			log_at(LOG_INFO, "main", "%s: the source has no more frames; shutting down", d->cfg.camera_source);
+			d->quit = 1;
+		}
 		if (core_next_deadline(d->sess.core) <= t)
 			session_expire(&d->sess, t);
 		emit_frames(d);

@@ -146,7 +146,8 @@ struct cam_ops {
 	int (*dispatch)(struct cam_dev *dev, cam_deliver_fn fn, void *ctx);
 	/* Optional (NULL for hardware-triggered cameras): a sync pulse
 	 * happened; a software-triggered backend makes the frames of that
-	 * pulse ready for dispatch(). */
+	 * pulse ready for dispatch(). -ENODATA: a finite source has no frames
+	 * for this pulse or any later one. */
 	int (*trigger)(struct cam_dev *dev, const struct sync_event *ev);
 	/* Sets a parameter on camera cam (-1 = all). -EINVAL for a bad value,
 	 * -EOPNOTSUPP if the backend lacks it. */

@@ -2,8 +2,9 @@
  * frame-folder contract of DESIGN.md) as cameras triggered by the sync
  * pulses: pulse k after the first shows frame k of every camera. A missing
  * or unreadable file is a dropped frame of that camera (counted in its
- * health). At the end of the folder dispatch() returns -ENODATA, unless the
- * config asks to loop. */
+ * health). A frame counts as available at its pulse's edge + the exposure,
+ * as from a camera. At the end of the folder trigger() and dispatch() return
+ * -ENODATA, unless the config asks to loop. */
 #include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
@@ -168,7 +169,9 @@ static int images_trigger(struct cam_dev *d, const struct sync_event *ev)
 	char path[MAX_PATH], err[256];
 	long idx;
 
-	if (!s->running || s->exhausted)
+	if (s->exhausted)
+		return -ENODATA;
+	if (!s->running)
 		return 0;
 	if (!s->have_first) {
 		s->first_id = ev->sync_id;
@@ -178,7 +181,7 @@ static int images_trigger(struct cam_dev *d, const struct sync_event *ev)
 	if (idx >= s->nframes) {
 		if (!s->cfg.loop) {
 			s->exhausted = 1;
-			return 0;
+			return -ENODATA;
 		}
 		idx %= s->nframes;
 	}
@@ -214,7 +217,9 @@ static int images_dispatch(struct cam_dev *d, cam_deliver_fn fn, void *ctx)
 			.cam = c,
 			.sync_id = s->ev.sync_id,
 			.t_exposure_ns = s->ev.t_ns + (uint64_t)s->cfg.exposure_us * 500u,
-			.t_available_ns = now,
+			/* As from a camera whose exposure started at the edge: the
+			 * file's read time is not the camera's. */
+			.t_available_ns = s->ev.t_ns + (uint64_t)s->cfg.exposure_us * 1000u,
 			.payload = CAM_PAYLOAD_IMAGE,
 			.width = s->width[c],
 			.height = s->height[c],

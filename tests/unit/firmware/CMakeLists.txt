@@ -76,14 +76,14 @@ add_executable(firmware_capd_daemon_test test_capd_daemon.c)
 target_link_libraries(firmware_capd_daemon_test PRIVATE doppel::capd)
 target_compile_definitions(firmware_capd_daemon_test PRIVATE _GNU_SOURCE)
 doppel_warnings(firmware_capd_daemon_test)
-add_dependencies(firmware_capd_daemon_test doppel-capd)
+add_dependencies(firmware_capd_daemon_test doppel-capd doppel-sim-booth)
 if(TARGET doppel_sanitized_tests)
   add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
 endif()
-foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus)
+foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images)
   add_test(NAME firmware_capd_${mode}
     COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}
-            ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd
+            ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON)
 endforeach()
@@ -144,3 +144,8 @@ add_test(NAME firmware_deb_contents_test
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deb_contents_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(firmware_deb_contents_test PROPERTIES
   SKIP_RETURN_CODE 77 LABELS firmware TIMEOUT 300)
+doppel_add_c_test(firmware_performer_scripts_test
+  SOURCES test_performer_scripts.c
+  LIBS doppel::sim
+  LABELS firmware
+  SANITIZED)

@@ -5,7 +5,7 @@
  * bus (commands in, heartbeat and status out), and the control channel (bad auth, replays and malformed messages change
  * nothing). Each mode is one ctest test of a few seconds:
  *
- *   test_capd_daemon DOPPEL_CAPD MODE
+ *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH]]
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -532,6 +532,36 @@ static void mode_bad_input(const char *fixtures)
 	expect_fail("bad_frames", ARGS("--frames", "/nonexistent/frames"), 2, "/nonexistent/frames", NULL);
 }
 
+static void mode_images(const char *sim_booth)
+{
+	int port = 0, fd = udp_bind(&port);
+	char dest[64], dir[400], cal[480], cmd[1200];
+	struct rx *r = rx_new();
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(dir, sizeof(dir), "%s/frames", tmp);
+	snprintf(cal, sizeof(cal), "%s/calibration.json", dir);
+	/* 0.5 s of the booth as a frame folder; then camera 1 loses 10 frames. */
+	snprintf(cmd, sizeof(cmd), "%s --out %s --start 5 --seconds 0.5 >/dev/null 2>&1 && rm %s/cam1/00002?.pgm", sim_booth,
+		 dir, dir);
+	CHECK(system(cmd) == 0, "doppel-sim-booth wrote the frame folder");
+	double t0 = now_s();
+	pid_t pid = spawn("images", ARGS("--frames", dir, "--calibration", cal, "--dest", dest));
+	receive(fd, -1, r, 1.5, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "the daemon stops at the end of the folder");
+	CHECK(r->n >= 48 && r->n <= 50, "one marker frame per frame group: %d of 50", r->n);
+	int lab = 0, gap = 0;
+	for (int i = 0; i < r->n; i++) {
+		lab += labelled(&r->f[i]) >= 10;
+		if (r->f[i].frame_number - r->f[0].frame_number >= 20 && r->f[i].frame_number - r->f[0].frame_number < 30)
+			gap += r->f[i].camera_status[1] == DOPPEL_CAM_DROPPED;
+	}
+	CHECK(lab >= r->n * 8 / 10, "labelled frames: %d of %d", lab, r->n);
+	CHECK(gap == 10, "the 10 missing camera-1 files are flagged dropped: %d", gap);
+	CHECK(!(r->h[0].flags & DOPPEL_HDR_REPLAYED), "live, not replayed");
+	close(fd);
+	rx_free(r);
+}
+
 /* Parses "(T) IF ID#HEX" candump lines with this id into frames. */
 static int candump_frames(const char *log, uint32_t id, struct bus_frame *out, int cap)
 {
@@ -850,6 +880,7 @@ int main(int argc, char **argv)
 	else if (!strcmp(argv[2], "bad-input")) mode_bad_input(fixtures);
 	else if (!strcmp(argv[2], "control")) mode_control();
 	else if (!strcmp(argv[2], "bus")) mode_bus();
+	else if (!strcmp(argv[2], "images")) mode_images(argc > 4 ? argv[4] : "build/firmware/doppel-sim-booth");
 	else {
 		fprintf(stderr, "unknown mode %s\n", argv[2]);
 		return 2;

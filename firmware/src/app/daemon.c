@@ -143,7 +143,7 @@ static void usage(FILE *f)
 		"      --record FILE         record every raw input to FILE\n"
 		"      --control HOST:PORT   listen for control commands here\n"
 		"      --key FILE            control channel key file (mode 0600)\n"
-		"      --seconds S           stop after S seconds (0 = run until SIGTERM/SIGINT)\n"
+		"      --seconds S           stop after S seconds of streaming (0 = run until SIGTERM/SIGINT)\n"
 		"      --max-frames N        stop after N marker frames\n"
 		"      --dump-frames FILE    also write each marker frame as a hex line (the\n"
 		"                            processing and send times zeroed) for golden tests\n"
@@ -1358,7 +1358,8 @@ static int live_loop(struct daemon *d)
 {
 	struct pollfd pfd[10 + MAX_CLIENTS];
 	struct sync_event ev[16];
-	uint64_t t_end = d->seconds > 0 ? d->t_start + (uint64_t)(d->seconds * 1e9) : UINT64_MAX;
+	/* --seconds counts from the start of streaming. */
+	uint64_t t_end = d->seconds > 0 ? now_ns() + (uint64_t)(d->seconds * 1e9) : UINT64_MAX;
 	int rc, end_of_source = 0;
 
 	while (!d->quit) {
@@ -1681,11 +1682,6 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		code = 2;
 		goto out;
 	}
-	if (!d->replay && (rc = open_bus(d, err, sizeof(err)))) {
-		fprintf(stderr, "doppel-capd: bus %s: %s\n", d->cfg.bus_backend, err);
-		code = rc == -EINVAL ? 2 : 1;
-		goto out;
-	}
 	if (d->dump_path[0] && !(d->dump = fopen(d->dump_path, "w"))) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: %s\n", d->dump_path, strerror(errno));
 		goto out;
@@ -1717,6 +1713,12 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 	} else {
 		if ((rc = d->camops->start(d->cam)) || (rc = d->syncops->start(d->sync))) {
 			fprintf(stderr, "doppel-capd: cannot start the cameras or sync: %s\n", strerror(-rc));
+			goto out;
+		}
+		/* The booth bus comes up once the cameras stream. */
+		if ((rc = open_bus(d, err, sizeof(err)))) {
+			fprintf(stderr, "doppel-capd: bus %s: %s\n", d->cfg.bus_backend, err);
+			code = rc == -EINVAL ? 2 : 1;
 			goto out;
 		}
 		if (d->cfg.frames_realtime_priority > 0) {

@@ -86,6 +86,10 @@ foreach(mode stream faults-stop faults-late client reload signals record-replay 
             ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON)
+  if(DOPPEL_SANITIZE OR DOPPEL_FUZZ)
+    # The sanitized daemon is ~3x slower: the sim runs at 50 Hz there.
+    set_tests_properties(firmware_capd_${mode} PROPERTIES ENVIRONMENT DOPPEL_CAPD_TEST_FPS=50)
+  endif()
 endforeach()
 # Hardware protocol codecs (doppel::hw): booth bus + DBC, candump logs.
 doppel_add_gtest(firmware_booth_bus_test

@@ -83,6 +83,11 @@ target_compile_definitions(doppel_capd PRIVATE _GNU_SOURCE DOPPEL_DATA_DIR="${PR
 add_executable(doppel-capd apps/doppel_capd.c)
 target_link_libraries(doppel-capd PRIVATE doppel::capd)
 doppel_warnings(doppel-capd)
+# The control channel's client (status, settings, snapshots, uploads).
+add_executable(doppel-capctl apps/doppel_capctl.c)
+target_link_libraries(doppel-capctl PRIVATE doppel::capd doppel_tools_common)
+target_compile_definitions(doppel-capctl PRIVATE _GNU_SOURCE)
+doppel_warnings(doppel-capctl)
 
 # Command-line tools (I/O lives here, not in the libraries).
 add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c)

@@ -76,14 +76,15 @@ add_executable(firmware_capd_daemon_test test_capd_daemon.c)
 target_link_libraries(firmware_capd_daemon_test PRIVATE doppel::capd)
 target_compile_definitions(firmware_capd_daemon_test PRIVATE _GNU_SOURCE)
 doppel_warnings(firmware_capd_daemon_test)
-add_dependencies(firmware_capd_daemon_test doppel-capd doppel-sim-booth)
+add_dependencies(firmware_capd_daemon_test doppel-capd doppel-sim-booth doppel-capctl)
 if(TARGET doppel_sanitized_tests)
   add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
 endif()
-foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images)
+foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images capctl)
   add_test(NAME firmware_capd_${mode}
     COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}
             ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
+            $<TARGET_FILE:doppel-capctl>
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON)
   if(DOPPEL_SANITIZE OR DOPPEL_FUZZ)

@@ -5,7 +5,7 @@
  * bus (commands in, heartbeat and status out), and the control channel (bad auth, replays and malformed messages change
  * nothing). Each mode is one ctest test of a few seconds:
  *
- *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH]]
+ *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH [DOPPEL_CAPCTL]]]
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -881,6 +881,59 @@ static void mode_control(void)
 	close(ufd);
 }
 
+/* doppel-capctl against a running daemon: status, a setting, snapshots
+ * into a frame folder, a refused value. */
+static void mode_capctl(const char *capctl)
+{
+	char keyf[400], listen_s[64], dest[64], dir[400], cmd[2000], out[480];
+	int port = 0, ufd = udp_bind(&port), cport;
+	uint8_t key[32];
+	struct stat st;
+	if (sodium_init() < 0)
+		return;
+	randombytes_buf(key, sizeof(key));
+	snprintf(keyf, sizeof(keyf), "%s/capd.key", tmp);
+	int kfd = open(keyf, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+	CHECK(write(kfd, key, 32) == 32, "key file");
+	close(kfd);
+	{
+		int s2 = socket(AF_INET, SOCK_STREAM, 0);
+		struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK) };
+		socklen_t al = sizeof(a);
+		bind(s2, (struct sockaddr *)&a, sizeof(a));
+		getsockname(s2, (struct sockaddr *)&a, &al);
+		cport = ntohs(a.sin_port);
+		close(s2);
+	}
+	snprintf(listen_s, sizeof(listen_s), "127.0.0.1:%d", cport);
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(dir, sizeof(dir), "%s/snaps", tmp);
+	snprintf(out, sizeof(out), "%s/capctl.out", tmp);
+	pid_t pid = spawn("capctl", ARGS("--camera", "sim", "--dest", dest, "--control", listen_s, "--key", keyf, "--seconds", "4"));
+	close(tcp_connect(cport));
+	const char *steps[][3] = { { "status", "", "0" }, { "set-threshold", "44", "0" }, { "status", "", "0" },
+				   { "snapshot", dir, "0" }, { "snapshot", dir, "0" }, { "set-threshold", "0", "1" } };
+	for (size_t i = 0; i < sizeof(steps) / sizeof(steps[0]); i++) {
+		snprintf(cmd, sizeof(cmd), "%s -c %s -k %s %s %s >%s 2>&1", capctl, listen_s, keyf, steps[i][0], steps[i][1], out);
+		int rc = system(cmd);
+		CHECK(WIFEXITED(rc) && WEXITSTATUS(rc) == atoi(steps[i][2]), "capctl %s %s: exit %d, want %s", steps[i][0],
+		      steps[i][1], WEXITSTATUS(rc), steps[i][2]);
+		if (i == 2) {
+			char *o = slurp(out);
+			CHECK_HAS(o, "\"threshold\":44", "the setting took");
+			free(o);
+		}
+	}
+	for (int c = 0; c < 3; c++)
+		for (int k = 0; k < 2; k++) {
+			char p[600];
+			snprintf(p, sizeof(p), "%s/cam%d/%06d.pgm", dir, c, k);
+			CHECK(stat(p, &st) == 0 && st.st_size > 640 * 480, "snapshot %s written", p);
+		}
+	CHECK_EQ(wait_exit(pid, 8), 0, "daemon exit code");
+	close(ufd);
+}
+
 int main(int argc, char **argv)
 {
 	if (argc < 3) {
@@ -909,6 +962,7 @@ int main(int argc, char **argv)
 	else if (!strcmp(argv[2], "control")) mode_control();
 	else if (!strcmp(argv[2], "bus")) mode_bus();
 	else if (!strcmp(argv[2], "images")) mode_images(argc > 4 ? argv[4] : "build/firmware/doppel-sim-booth");
+	else if (!strcmp(argv[2], "capctl")) mode_capctl(argc > 5 ? argv[5] : "build/firmware/doppel-capctl");
 	else {
 		fprintf(stderr, "unknown mode %s\n", argv[2]);
 		return 2;

@@ -69,7 +69,9 @@ struct daemon {
 	char *ov_key[MAX_OVERRIDES], *ov_val[MAX_OVERRIDES];
 	int replay, realtime, latency_report;
 	double seconds;
-	char write_calib[CONFIG_STR_MAX], dump_path[CONFIG_STR_MAX];
+	char write_calib[CONFIG_STR_MAX], dump_path[CONFIG_STR_MAX], jsonl_path[CONFIG_STR_MAX];
+	char jsonl_tmp[CONFIG_STR_MAX + 32];
+	FILE *jsonl;
 	/* devices */
 	const struct cam_ops *camops;
 	struct cam_dev *cam;
@@ -145,6 +147,8 @@ static void usage(FILE *f)
 		"      --key FILE            control channel key file (mode 0600)\n"
 		"      --seconds S           stop after S seconds of streaming (0 = run until SIGTERM/SIGINT)\n"
 		"      --max-frames N        stop after N marker frames\n"
+		"      --out-jsonl FILE      also write the marker frames as marker JSONL (DESIGN.md;\n"
+		"                            written atomically at exit)\n"
 		"      --dump-frames FILE    also write each marker frame as a hex line (the\n"
 		"                            processing and send times zeroed) for golden tests\n"
 		"      --latency-report      print sync edge -> datagram sent percentiles at exit\n"
@@ -175,7 +179,7 @@ static int add_override(struct daemon *d, const char *key, const char *val)
 enum {
 	OPT_CHECK = 256, OPT_PRINT, OPT_LIST, OPT_CAMERA, OPT_SCRIPT, OPT_FRAMES, OPT_REPLAY, OPT_REALTIME,
 	OPT_DEST, OPT_FPS, OPT_CALIB, OPT_WRITE_CALIB, OPT_RECORD, OPT_CONTROL, OPT_KEY, OPT_SECONDS,
-	OPT_DUMP, OPT_LATENCY, OPT_SET, OPT_LOG, OPT_MAX_FRAMES,
+	OPT_DUMP, OPT_LATENCY, OPT_SET, OPT_LOG, OPT_MAX_FRAMES, OPT_JSONL,
 };
 
 /* 0 = run, 1 = done (exit 0), -1 = bad options (exit 2). */
@@ -201,6 +205,7 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 		{ "seconds", required_argument, NULL, OPT_SECONDS },
 		{ "max-frames", required_argument, NULL, OPT_MAX_FRAMES },
 		{ "dump-frames", required_argument, NULL, OPT_DUMP },
+		{ "out-jsonl", required_argument, NULL, OPT_JSONL },
 		{ "latency-report", no_argument, NULL, OPT_LATENCY },
 		{ "set", required_argument, NULL, OPT_SET },
 		{ "log-level", required_argument, NULL, OPT_LOG },
@@ -260,6 +265,7 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 			d->max_frames = v;
 			break;
 		}
+		case OPT_JSONL: snprintf(d->jsonl_path, sizeof(d->jsonl_path), "%s", optarg); break;
 		case OPT_DUMP: snprintf(d->dump_path, sizeof(d->dump_path), "%s", optarg); break;
 		case OPT_LATENCY: d->latency_report = 1; break;
 		case OPT_SET: {
@@ -488,6 +494,36 @@ static void send_msg(struct daemon *d, const struct sockaddr_in *to, const uint8
 	}
 }
 
+/* One marker frame as a marker JSONL line (DESIGN.md): labels by name from
+ * the marker set, positions as the wire carries them. */
+static void write_jsonl(struct daemon *d, const struct doppel_marker_frame *mf)
+{
+	FILE *f = d->jsonl;
+	fprintf(f, "{\"frame\":%u,\"t\":%.6f,\"markers\":[", mf->frame_number, (double)mf->t_exposure_ns * 1e-9);
+	for (int i = 0; i < mf->marker_count; i++) {
+		const struct doppel_marker *m = &mf->markers[i];
+		int k = m->label == DOPPEL_WIRE_LABEL_NONE ? -1 : markerset_find_wire(&d->ms, m->label);
+		fprintf(f, "%s{\"id\":%u,\"label\":", i ? "," : "", m->track_id);
+		if (k >= 0)
+			fprintf(f, "\"%s\"", d->ms.markers[k].label);
+		else
+			fprintf(f, "null");
+		fprintf(f, ",\"p\":[%.5f,%.5f,%.5f],\"cams\":%u,\"res_mm\":%.3f%s}", m->position[0], m->position[1],
+			m->position[2], m->camera_count, m->residual_mm,
+			(m->flags & DOPPEL_MARKER_PREDICTED) ? ",\"predicted\":true" : "");
+	}
+	fprintf(f, "],\"segments\":[");
+	for (int i = 0; i < mf->segment_count; i++) {
+		const struct doppel_segment_pose *sp = &mf->segments[i];
+		if (sp->label >= d->ms.nclusters)
+			continue;
+		fprintf(f, "%s{\"label\":\"%s\",\"p\":[%.5f,%.5f,%.5f],\"q\":[%.6f,%.6f,%.6f,%.6f],\"err_mm\":%.3f}",
+			i ? "," : "", d->ms.clusters[sp->label].segment, sp->position[0], sp->position[1], sp->position[2],
+			sp->orientation[0], sp->orientation[1], sp->orientation[2], sp->orientation[3], sp->error_mm);
+	}
+	fprintf(f, "]}\n");
+}
+
 static void emit_frames(struct daemon *d)
 {
 	struct doppel_marker_frame mf;
@@ -521,6 +557,8 @@ static void emit_frames(struct daemon *d)
 			continue;
 		}
 		send_msg(d, &d->dest, buf, n, mf.t_sent_ns);
+		if (d->jsonl)
+			write_jsonl(d, &mf);
 		if (!d->replay) {
 			uint64_t t = now_ns();
 			lat_add(&d->lat_sync, t - tm.t_sync_ns);
@@ -1682,6 +1720,13 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		code = 2;
 		goto out;
 	}
+	if (d->jsonl_path[0]) {
+		snprintf(d->jsonl_tmp, sizeof(d->jsonl_tmp), "%s.tmp%ld", d->jsonl_path, (long)getpid());
+		if (!(d->jsonl = fopen(d->jsonl_tmp, "w"))) {
+			fprintf(stderr, "doppel-capd: --out-jsonl: %s: %s\n", d->jsonl_tmp, strerror(errno));
+			goto out;
+		}
+	}
 	if (d->dump_path[0] && !(d->dump = fopen(d->dump_path, "w"))) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: %s\n", d->dump_path, strerror(errno));
 		goto out;
@@ -1763,6 +1808,15 @@ out:
 		report->sync_p50_us = lat_pct(&d->lat_sync, 0.5);
 		report->sync_p99_us = lat_pct(&d->lat_sync, 0.99);
 		report->sync_max_us = d->lat_sync.max_us;
+	}
+	if (d->jsonl) {
+		int bad = ferror(d->jsonl);
+		bad |= fclose(d->jsonl) != 0;
+		if (bad || rename(d->jsonl_tmp, d->jsonl_path)) {
+			fprintf(stderr, "doppel-capd: --out-jsonl: %s: %s\n", d->jsonl_path, bad ? "write error" : strerror(errno));
+			remove(d->jsonl_tmp);
+			code = 1;
+		}
 	}
 	if (d->dump && fclose(d->dump)) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: write error\n", d->dump_path);

@@ -219,10 +219,24 @@ static void mode_stream(void)
 	struct rx *r = rx_new();
 	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
 	snprintf(sdest, sizeof(sdest), "network.status_dest=127.0.0.1:%d", sport);
+	char jsonl[400];
+	snprintf(jsonl, sizeof(jsonl), "%s/stream.jsonl", tmp);
 	double t0 = now_s();
-	pid_t pid = spawn("stream", ARGS("--camera", "sim", "--dest", dest, "--set", sdest, "--seconds", "2.2"));
+	pid_t pid = spawn("stream", ARGS("--camera", "sim", "--dest", dest, "--set", sdest, "--seconds", "2.2", "--out-jsonl",
+					 jsonl));
 	receive(fd, sfd, r, 3.5, t0);
 	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	{
+		/* The same frames as marker JSONL, one line each, labels by name. */
+		char *j = slurp(jsonl);
+		int lines = 0;
+		for (char *p = j; *p; p++)
+			lines += *p == '\n';
+		CHECK(lines == r->n, "marker JSONL lines %d = datagrams %d", lines, r->n);
+		CHECK_HAS(j, "\"label\":\"lhand\"", "labels by name");
+		CHECK_HAS(j, "\"segments\":[{\"label\":\"", "segments");
+		free(j);
+	}
 	/* fps for ~2.2 s: frame numbers are pulse numbers. */
 	CHECK(r->n >= (int)F(1.9), "marker frames received: %d", r->n);
 	int seq_ok = 1, full = 0, lab = 0, stamps = 1;

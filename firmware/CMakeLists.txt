@@ -74,14 +74,20 @@ target_compile_definitions(doppel_hal PRIVATE ${DOPPEL_HAL_DEFINES} _GNU_SOURCE)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 doppel_add_library(capd
-  SOURCES src/app/assembler.c src/app/config.c src/app/core.c src/app/control.c src/app/recording.c
-          src/app/session.c src/app/log.c src/app/daemon.c
+  SOURCES src/app/assembler.c src/app/booth.c src/app/config.c src/app/core.c src/app/control.c
+          src/app/recording.c src/app/session.c src/app/log.c src/app/daemon.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS doppel::hal doppel::vision doppel::common PkgConfig::INIH PkgConfig::SODIUM PkgConfig::CJSON)
+  LIBS doppel::hal doppel::hw doppel::notify doppel::vision doppel::common PkgConfig::INIH PkgConfig::SODIUM
+       PkgConfig::CJSON)
 target_compile_definitions(doppel_capd PRIVATE _GNU_SOURCE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_executable(doppel-capd apps/doppel_capd.c)
 target_link_libraries(doppel-capd PRIVATE doppel::capd)
 doppel_warnings(doppel-capd)
+# The control channel's client (status, settings, snapshots, uploads).
+add_executable(doppel-capctl apps/doppel_capctl.c)
+target_link_libraries(doppel-capctl PRIVATE doppel::capd doppel_tools_common)
+target_compile_definitions(doppel-capctl PRIVATE _GNU_SOURCE)
+doppel_warnings(doppel-capctl)
 
 # Command-line tools (I/O lives here, not in the libraries).
 add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c)
@@ -108,6 +114,15 @@ if(DOPPEL_BENCH)
     target_include_directories(bench_vision PRIVATE ${OpenCV_INCLUDE_DIRS})
     target_compile_definitions(bench_vision PRIVATE DOPPEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
+endif()
+
+# doppel-capd's latency (frames available / sync edge -> datagram sent),
+# the daemon run in-process with the sim camera.
+doppel_add_benchmark(bench_capd
+  SOURCES bench/bench_capd.cpp
+  LIBS doppel::capd)
+if(TARGET bench_capd)
+  target_compile_definitions(bench_capd PRIVATE DOPPEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # libFuzzer targets for what comes from outside: calibration and marker-set

@@ -45,6 +45,7 @@ struct capd_config {
 	char vision_markerset[CONFIG_STR_MAX];
 	/* [network] */
 	char network_dest[CONFIG_STR_MAX];
+	char network_status_dest[CONFIG_STR_MAX];
 	int network_ttl;
 	int network_box_id;
 	int network_status_hz;
@@ -52,6 +53,10 @@ struct capd_config {
 	char control_listen[CONFIG_STR_MAX];
 	char control_key_file[CONFIG_STR_MAX];
 	int control_max_clients;
+	/* [bus] */
+	char bus_backend[32];        /* "" = no booth bus */
+	char bus_ifname[CONFIG_STR_MAX];
+	char bus_record[CONFIG_STR_MAX];
 	/* [record] */
 	char record_file[CONFIG_STR_MAX];
 	char record_notes[CONFIG_STR_MAX];

@@ -24,6 +24,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "app/booth.h"
 #include "app/config.h"
 #include "app/control.h"
 #include "app/core.h"
@@ -31,7 +32,10 @@
 #include "app/recording.h"
 #include "app/session.h"
 #include "doppel/wire.h"
+#include "hal/booth_bus.h"
+#include "hal/bus_record.h"
 #include "hal/cam_sim.h"
+#include "hal/linux/notify.h"
 #include "hal/registry.h"
 #include "sim/performer.h"
 #include "vision/calib_json.h"
@@ -65,13 +69,21 @@ struct daemon {
 	char *ov_key[MAX_OVERRIDES], *ov_val[MAX_OVERRIDES];
 	int replay, realtime, latency_report;
 	double seconds;
-	char write_calib[CONFIG_STR_MAX], dump_path[CONFIG_STR_MAX];
+	char write_calib[CONFIG_STR_MAX], dump_path[CONFIG_STR_MAX], jsonl_path[CONFIG_STR_MAX];
+	char jsonl_tmp[CONFIG_STR_MAX + 32];
+	FILE *jsonl;
 	/* devices */
 	const struct cam_ops *camops;
 	struct cam_dev *cam;
 	const struct sync_ops *syncops;
 	struct sync_dev *sync;
 	struct rec_reader *reader;
+	const struct bus_ops *busops;
+	struct bus_dev *bus;
+	struct booth_link booth;
+	int busfd; /* 5 Hz heartbeat timer */
+	uint32_t bus_ticks;
+	uint64_t watchdog_ns, t_watchdog;
 	/* vision */
 	struct markerset ms;
 	char *ms_text;
@@ -79,7 +91,7 @@ struct daemon {
 	struct session sess;
 	/* network */
 	int udp;
-	struct sockaddr_in dest;
+	struct sockaddr_in dest, status_dest;
 	int sigfd, statusfd, listenfd;
 	struct client clients[MAX_CLIENTS];
 	struct control_key key;
@@ -91,10 +103,8 @@ struct daemon {
 	uint64_t t_start;
 	int quit, exit_code;
 	FILE *dump;
-	uint32_t lat_hist[LAT_BINS + 1];
-	uint64_t lat_n;
-	double lat_max_us;
-	uint64_t frames_sent, frames_partial;
+	struct lat { uint32_t hist[LAT_BINS + 1]; uint64_t n; double max_us; } lat_ready, lat_sync;
+	uint64_t frames_sent, frames_partial, markers_sent, labelled_sent, max_frames;
 	uint32_t send_errors;
 	struct log_limit lim_partial, lim_send, lim_late, lim_control;
 	int recording_from_start;
@@ -135,7 +145,10 @@ static void usage(FILE *f)
 		"      --record FILE         record every raw input to FILE\n"
 		"      --control HOST:PORT   listen for control commands here\n"
 		"      --key FILE            control channel key file (mode 0600)\n"
-		"      --seconds S           stop after S seconds (0 = run until SIGTERM/SIGINT)\n"
+		"      --seconds S           stop after S seconds of streaming (0 = run until SIGTERM/SIGINT)\n"
+		"      --max-frames N        stop after N marker frames\n"
+		"      --out-jsonl FILE      also write the marker frames as marker JSONL (DESIGN.md;\n"
+		"                            written atomically at exit)\n"
 		"      --dump-frames FILE    also write each marker frame as a hex line (the\n"
 		"                            processing and send times zeroed) for golden tests\n"
 		"      --latency-report      print sync edge -> datagram sent percentiles at exit\n"
@@ -166,7 +179,7 @@ static int add_override(struct daemon *d, const char *key, const char *val)
 enum {
 	OPT_CHECK = 256, OPT_PRINT, OPT_LIST, OPT_CAMERA, OPT_SCRIPT, OPT_FRAMES, OPT_REPLAY, OPT_REALTIME,
 	OPT_DEST, OPT_FPS, OPT_CALIB, OPT_WRITE_CALIB, OPT_RECORD, OPT_CONTROL, OPT_KEY, OPT_SECONDS,
-	OPT_DUMP, OPT_LATENCY, OPT_SET, OPT_LOG,
+	OPT_DUMP, OPT_LATENCY, OPT_SET, OPT_LOG, OPT_MAX_FRAMES, OPT_JSONL,
 };
 
 /* 0 = run, 1 = done (exit 0), -1 = bad options (exit 2). */
@@ -190,7 +203,9 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 		{ "control", required_argument, NULL, OPT_CONTROL },
 		{ "key", required_argument, NULL, OPT_KEY },
 		{ "seconds", required_argument, NULL, OPT_SECONDS },
+		{ "max-frames", required_argument, NULL, OPT_MAX_FRAMES },
 		{ "dump-frames", required_argument, NULL, OPT_DUMP },
+		{ "out-jsonl", required_argument, NULL, OPT_JSONL },
 		{ "latency-report", no_argument, NULL, OPT_LATENCY },
 		{ "set", required_argument, NULL, OPT_SET },
 		{ "log-level", required_argument, NULL, OPT_LOG },
@@ -241,6 +256,16 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 				return -1;
 			}
 			break;
+		case OPT_MAX_FRAMES: {
+			unsigned long long v = strtoull(optarg, &end, 10);
+			if (end == optarg || *end || optarg[0] == '-' || v < 1 || v > 1000000000ull) {
+				fprintf(stderr, "doppel-capd: --max-frames: '%s' is not a count 1..1e9\n", optarg);
+				return -1;
+			}
+			d->max_frames = v;
+			break;
+		}
+		case OPT_JSONL: snprintf(d->jsonl_path, sizeof(d->jsonl_path), "%s", optarg); break;
 		case OPT_DUMP: snprintf(d->dump_path, sizeof(d->dump_path), "%s", optarg); break;
 		case OPT_LATENCY: d->latency_report = 1; break;
 		case OPT_SET: {
@@ -297,6 +322,12 @@ static int build_config(const struct daemon *d, struct capd_config *c, char *err
 		char names[128];
 		snprintf(err, errlen, "sync.backend: '%s' is not one of %s", c->sync_backend,
 			 registry_names("sync", names, sizeof(names)));
+		return -EINVAL;
+	}
+	if (c->bus_backend[0] && !registry_bus(c->bus_backend)) {
+		char names[128];
+		snprintf(err, errlen, "bus.backend: '%s' is not one of %s (or empty for none)", c->bus_backend,
+			 registry_names("bus", names, sizeof(names)));
 		return -EINVAL;
 	}
 	if (c->camera_faults[0]) {
@@ -409,6 +440,14 @@ static int open_udp(struct daemon *d, const struct capd_config *c, char *err, si
 		setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
 		setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
 	}
+	if (c->network_status_dest[0]) {
+		if ((rc = parse_hostport(c->network_status_dest, &d->status_dest, err, errlen, "network.status_dest"))) {
+			close(fd);
+			return rc;
+		}
+	} else {
+		d->status_dest = dest;
+	}
 	if (d->udp >= 0)
 		close(d->udp);
 	d->udp = fd;
@@ -418,35 +457,36 @@ static int open_udp(struct daemon *d, const struct capd_config *c, char *err, si
 
 /* ---- output ------------------------------------------------------------- */
 
-static void lat_add(struct daemon *d, uint64_t ns)
+static void lat_add(struct lat *l, uint64_t ns)
 {
 	double us = (double)ns * 1e-3;
 	size_t bin = (size_t)us;
-	d->lat_hist[bin < LAT_BINS ? bin : LAT_BINS]++;
-	d->lat_n++;
-	if (us > d->lat_max_us)
-		d->lat_max_us = us;
+	l->hist[bin < LAT_BINS ? bin : LAT_BINS]++;
+	l->n++;
+	if (us > l->max_us)
+		l->max_us = us;
 }
 
-static double lat_pct(const struct daemon *d, double q)
+/* The q-quantile, as the upper edge of its 1 us bin. */
+static double lat_pct(const struct lat *l, double q)
 {
-	uint64_t want = (uint64_t)(q * (double)d->lat_n), acc = 0;
-	if (!d->lat_n)
+	uint64_t want = (uint64_t)(q * (double)l->n), acc = 0;
+	if (!l->n)
 		return 0;
-	if (want >= d->lat_n)
-		want = d->lat_n - 1;
+	if (want >= l->n)
+		want = l->n - 1;
 	for (size_t i = 0; i <= LAT_BINS; i++) {
-		acc += d->lat_hist[i];
+		acc += l->hist[i];
 		if (acc > want)
-			return i < LAT_BINS ? (double)i + 1.0 : d->lat_max_us; /* upper edge of the bin */
+			return i < LAT_BINS ? (double)i + 1.0 : l->max_us;
 	}
-	return d->lat_max_us;
+	return l->max_us;
 }
 
-static void send_msg(struct daemon *d, const uint8_t *buf, int n, uint64_t t)
+static void send_msg(struct daemon *d, const struct sockaddr_in *to, const uint8_t *buf, int n, uint64_t t)
 {
 	uint32_t sup;
-	if (sendto(d->udp, buf, (size_t)n, 0, (const struct sockaddr *)&d->dest, sizeof(d->dest)) != n) {
+	if (sendto(d->udp, buf, (size_t)n, 0, (const struct sockaddr *)to, sizeof(*to)) != n) {
 		d->send_errors++;
 		if (log_limit_allow(&d->lim_send, t, d->cfg.log_frame_rate, &sup))
 			log_at(LOG_WARN, "network", "send to %s: %s (%u more suppressed)", d->cfg.network_dest,
@@ -454,13 +494,43 @@ static void send_msg(struct daemon *d, const uint8_t *buf, int n, uint64_t t)
 	}
 }
 
+/* One marker frame as a marker JSONL line (DESIGN.md): labels by name from
+ * the marker set, positions as the wire carries them. */
+static void write_jsonl(struct daemon *d, const struct doppel_marker_frame *mf)
+{
+	FILE *f = d->jsonl;
+	fprintf(f, "{\"frame\":%u,\"t\":%.6f,\"markers\":[", mf->frame_number, (double)mf->t_exposure_ns * 1e-9);
+	for (int i = 0; i < mf->marker_count; i++) {
+		const struct doppel_marker *m = &mf->markers[i];
+		int k = m->label == DOPPEL_WIRE_LABEL_NONE ? -1 : markerset_find_wire(&d->ms, m->label);
+		fprintf(f, "%s{\"id\":%u,\"label\":", i ? "," : "", m->track_id);
+		if (k >= 0)
+			fprintf(f, "\"%s\"", d->ms.markers[k].label);
+		else
+			fprintf(f, "null");
+		fprintf(f, ",\"p\":[%.5f,%.5f,%.5f],\"cams\":%u,\"res_mm\":%.3f%s}", m->position[0], m->position[1],
+			m->position[2], m->camera_count, m->residual_mm,
+			(m->flags & DOPPEL_MARKER_PREDICTED) ? ",\"predicted\":true" : "");
+	}
+	fprintf(f, "],\"segments\":[");
+	for (int i = 0; i < mf->segment_count; i++) {
+		const struct doppel_segment_pose *sp = &mf->segments[i];
+		if (sp->label >= d->ms.nclusters)
+			continue;
+		fprintf(f, "%s{\"label\":\"%s\",\"p\":[%.5f,%.5f,%.5f],\"q\":[%.6f,%.6f,%.6f,%.6f],\"err_mm\":%.3f}",
+			i ? "," : "", d->ms.clusters[sp->label].segment, sp->position[0], sp->position[1], sp->position[2],
+			sp->orientation[0], sp->orientation[1], sp->orientation[2], sp->orientation[3], sp->error_mm);
+	}
+	fprintf(f, "]}\n");
+}
+
 static void emit_frames(struct daemon *d)
 {
 	struct doppel_marker_frame mf;
 	uint8_t buf[DOPPEL_WIRE_HEADER_SIZE + 4096];
-	uint64_t t_sync;
+	struct core_times tm;
 
-	while (core_next(d->sess.core, &mf, &t_sync)) {
+	while (!(d->max_frames && d->frames_sent >= d->max_frames) && core_next(d->sess.core, &mf, &tm)) {
 		struct doppel_header hdr = { 0 };
 		uint32_t sup;
 		int n, partial = 0;
@@ -486,10 +556,21 @@ static void emit_frames(struct daemon *d)
 			log_at(LOG_ERROR, "network", "marker frame %u: %s", mf.frame_number, doppel_wire_strerror(n));
 			continue;
 		}
-		send_msg(d, buf, n, mf.t_sent_ns);
-		if (!d->replay)
-			lat_add(d, now_ns() - t_sync);
+		send_msg(d, &d->dest, buf, n, mf.t_sent_ns);
+		if (d->jsonl)
+			write_jsonl(d, &mf);
+		if (!d->replay) {
+			uint64_t t = now_ns();
+			lat_add(&d->lat_sync, t - tm.t_sync_ns);
+			lat_add(&d->lat_ready, t > tm.t_ready_ns ? t - tm.t_ready_ns : 0);
+			booth_link_frame(&d->booth, &mf, t, (double)(t - tm.t_sync_ns) * 1e-6);
+		}
 		d->frames_sent++;
+		d->markers_sent += mf.marker_count;
+		for (int i = 0; i < mf.marker_count; i++)
+			d->labelled_sent += mf.markers[i].label != DOPPEL_WIRE_LABEL_NONE;
+		if (d->max_frames && d->frames_sent >= d->max_frames)
+			d->quit = 1;
 		if (partial) {
 			d->frames_partial++;
 			if (log_limit_allow(&d->lim_partial, mf.t_sent_ns, d->cfg.log_frame_rate, &sup)) {
@@ -537,7 +618,7 @@ static void send_status(struct daemon *d)
 	hdr.flags = d->hdr_flags;
 	n = doppel_wire_encode_status(buf, sizeof(buf), &hdr, &st);
 	if (n > 0)
-		send_msg(d, buf, n, t);
+		send_msg(d, &d->status_dest, buf, n, t);
 	log_at(LOG_DEBUG, "status", "%s, %.1f fps, %u groups, %u partial", core_state_name(cs.state), cs.fps,
 	       cs.groups, cs.partial);
 }
@@ -1120,7 +1201,8 @@ static void reload(struct daemon *d)
 	if (nc.frames_deadline_us != d->cfg.frames_deadline_us)
 		session_param(&d->sess, t, REC_PARAM_DEADLINE_NS, (int64_t)nc.frames_deadline_us * 1000, NULL, err,
 			      sizeof(err));
-	if (strcmp(nc.network_dest, d->cfg.network_dest) || nc.network_ttl != d->cfg.network_ttl) {
+	if (strcmp(nc.network_dest, d->cfg.network_dest) || strcmp(nc.network_status_dest, d->cfg.network_status_dest) ||
+	    nc.network_ttl != d->cfg.network_ttl) {
 		if (open_udp(d, &nc, err, sizeof(err)))
 			log_at(LOG_ERROR, "config", "network: %s; still sending to %s", err, d->cfg.network_dest);
 	}
@@ -1136,6 +1218,146 @@ static void reload(struct daemon *d)
 	log_at(LOG_INFO, "config", "reloaded %s", d->cfg_path);
 }
 
+/* ---- booth bus -------------------------------------------------------------- */
+
+static int open_bus(struct daemon *d, char *err, size_t errlen)
+{
+	struct bus_config bc;
+	size_t nids;
+	const uint32_t *ids = booth_bus_rx_ids(&nids);
+	int rc;
+
+	if (!d->cfg.bus_backend[0])
+		return 0;
+	d->busops = registry_bus(d->cfg.bus_backend);
+	bus_config_default(&bc);
+	snprintf(bc.ifname, sizeof(bc.ifname), "%.127s", d->cfg.bus_ifname);
+	for (size_t i = 0; i < nids && i < BUS_MAX_FILTERS; i++) {
+		bc.filters[i].id = ids[i];
+		bc.filters[i].mask = 0x7FF;
+		bc.nfilters++;
+	}
+	if ((rc = d->busops->open(&d->bus, &bc, err, errlen)))
+		return rc;
+	if (d->cfg.bus_record[0]) {
+		struct bus_dev *wrapped;
+		/* The log names the interface; a replayed bus has none: "vcan0". */
+		const char *iface = strchr(d->cfg.bus_ifname, ':') || strlen(d->cfg.bus_ifname) > 16 ? "vcan0" : d->cfg.bus_ifname;
+		if ((rc = bus_record_wrap(&wrapped, d->bus, d->cfg.bus_record, iface, err, errlen))) {
+			d->busops->close(d->bus);
+			d->bus = NULL;
+			return rc;
+		}
+		d->bus = wrapped;
+	}
+	d->busfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+	struct itimerspec its = { .it_interval = { 0, (long)BOOTH_HEARTBEAT_PERIOD_NS },
+				  .it_value = { 0, (long)BOOTH_HEARTBEAT_PERIOD_NS } };
+	if (d->busfd < 0 || timerfd_settime(d->busfd, 0, &its, NULL)) {
+		snprintf(err, errlen, "bus: timerfd: %s", strerror(errno));
+		return -errno;
+	}
+	log_at(LOG_INFO, "bus", "booth bus on %s (%s)", d->cfg.bus_ifname, d->cfg.bus_backend);
+	return 0;
+}
+
+static void bus_send(struct daemon *d, const struct bus_frame *f)
+{
+	uint32_t sup;
+	int rc = d->bus->ops->send(d->bus, f);
+	if (rc && log_limit_allow(&d->lim_send, now_ns(), d->cfg.log_frame_rate, &sup))
+		log_at(LOG_WARN, "bus", "send 0x%03x: %s (%u more suppressed)", f->id, strerror(-rc), sup);
+}
+
+static void bus_tick(struct daemon *d)
+{
+	struct core_status cs;
+	struct bus_frame f;
+	char err[160];
+	uint64_t t = now_ns(), x;
+	if (read(d->busfd, &x, sizeof(x)) <= 0)
+		return;
+	core_status(d->sess.core, &cs);
+	struct booth_heartbeat hb;
+	booth_link_heartbeat(&d->booth, &cs, t - d->t_start, &hb);
+	if (!booth_bus_encode_heartbeat(&hb, &f, err, sizeof(err)))
+		bus_send(d, &f);
+	if (++d->bus_ticks % (uint32_t)(BOOTH_STATUS_PERIOD_NS / BOOTH_HEARTBEAT_PERIOD_NS) == 0) {
+		struct booth_status st;
+		booth_link_status(&d->booth, &cs, d->cfg.camera_fps, t, &st);
+		if (booth_bus_encode_status(&st, &f, err, sizeof(err)))
+			log_at(LOG_WARN, "bus", "status not sent: %s", err);
+		else
+			bus_send(d, &f);
+	}
+}
+
+static void bus_command(struct daemon *d, const struct booth_command *c)
+{
+	char text[96];
+	int rc = 0;
+	booth_bus_command_str(c, text, sizeof(text));
+	switch (c->kind) {
+	case BOOTH_CMD_GAME:
+		d->booth.in_game = c->u.game.start;
+		d->booth.game_mode = c->u.game.mode;
+		break;
+	case BOOTH_CMD_ILLUMINATOR:
+		for (int i = 0; i < d->cal.ncams && !rc; i++)
+			if (!c->u.illuminator.camera_mask || (c->u.illuminator.camera_mask & (1u << i)))
+				rc = d->camops->set(d->cam, c->u.illuminator.camera_mask ? i : -1, CAM_PARAM_ILLUMINATION,
+						    c->u.illuminator.level_pct);
+		break;
+	case BOOTH_CMD_TEST_PATTERN:
+		if (c->u.test_pattern.pattern == BOOTH_PATTERN_STROBE_BLINK ||
+		    (c->u.test_pattern.pattern == BOOTH_PATTERN_SIM_PERFORMER && strcmp(d->camops->name, "sim")))
+			rc = -EOPNOTSUPP;
+		else
+			rc = d->camops->set(d->cam, -1, CAM_PARAM_TEST_PATTERN,
+					    c->u.test_pattern.pattern == BOOTH_PATTERN_CAMERA_ID);
+		break;
+	}
+	if (rc)
+		log_at(LOG_WARN, "bus", "booth command %s: %s with the %s cameras", text, strerror(-rc), d->camops->name);
+	else
+		log_at(LOG_INFO, "bus", "booth command %s", text);
+}
+
+static void bus_receive(struct daemon *d)
+{
+	struct bus_frame f;
+	struct booth_command c;
+	char err[160];
+	uint32_t sup;
+	int rc;
+	while ((rc = d->bus->ops->receive(d->bus, &f, 0)) == 1) {
+		uint64_t t = now_ns();
+		if (d->sess.rec && !d->sess.rec_error)
+			d->sess.rec_error = rec_write_can(d->sess.rec, t, &f);
+		rc = booth_bus_decode_command(&f, &c, err, sizeof(err));
+		if (rc == -EBADMSG) {
+			if (log_limit_allow(&d->lim_control, t, d->cfg.log_frame_rate, &sup))
+				log_at(LOG_WARN, "bus", "bad frame 0x%03x ignored: %s (%u more suppressed)", f.id, err, sup);
+		} else if (!rc) {
+			bus_command(d, &c);
+		}
+	}
+	if (rc < 0 && rc != -EAGAIN && log_limit_allow(&d->lim_control, now_ns(), d->cfg.log_frame_rate, &sup))
+		log_at(LOG_WARN, "bus", "receive: %s (%u more suppressed)", strerror(-rc), sup);
+}
+
+static void watchdog(struct daemon *d)
+{
+	uint64_t t;
+	if (!d->watchdog_ns)
+		return;
+	t = now_ns();
+	if (t - d->t_watchdog >= d->watchdog_ns / 2) {
+		notify_watchdog();
+		d->t_watchdog = t;
+	}
+}
+
 /* ---- loops ---------------------------------------------------------------- */
 
 static int deliver(void *ctx, const struct cam_frame *f)
@@ -1144,6 +1366,7 @@ static int deliver(void *ctx, const struct cam_frame *f)
 	uint64_t t = now_ns();
 	uint32_t sup;
 	int rc = session_frame(&d->sess, t, f);
+
 	if (rc == 1 && log_limit_allow(&d->lim_late, t, d->cfg.log_frame_rate, &sup))
 		log_at(LOG_WARN, "frames", "cam%d: frame of pulse %u came after its group was published (%u more suppressed)",
 		       f->cam, f->sync_id, sup);
@@ -1158,7 +1381,9 @@ static int handle_signal(struct daemon *d)
 	struct signalfd_siginfo si;
 	while (read(d->sigfd, &si, sizeof(si)) == (ssize_t)sizeof(si)) {
 		if (si.ssi_signo == SIGHUP) {
+			notify_reloading();
 			reload(d);
+			notify_ready();
 		} else {
 			log_at(LOG_INFO, "main", "%s: shutting down", si.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
 			d->quit = 1;
@@ -1169,13 +1394,14 @@ static int handle_signal(struct daemon *d)
 
 static int live_loop(struct daemon *d)
 {
-	struct pollfd pfd[8 + MAX_CLIENTS];
+	struct pollfd pfd[10 + MAX_CLIENTS];
 	struct sync_event ev[16];
-	uint64_t t_end = d->seconds > 0 ? d->t_start + (uint64_t)(d->seconds * 1e9) : UINT64_MAX;
-	int rc;
+	/* --seconds counts from the start of streaming. */
+	uint64_t t_end = d->seconds > 0 ? now_ns() + (uint64_t)(d->seconds * 1e9) : UINT64_MAX;
+	int rc, end_of_source = 0;
 
 	while (!d->quit) {
-		int np = 0, i_sync, i_cam = -1, i_sig, i_stat, i_listen = -1, i_cl[MAX_CLIENTS];
+		int np = 0, i_sync, i_cam = -1, i_sig, i_stat, i_listen = -1, i_cl[MAX_CLIENTS], i_bus = -1, i_btick = -1;
 		uint64_t t = now_ns(), wake = core_next_deadline(d->sess.core);
 		struct timespec ts;
 		if (t >= t_end)
@@ -1189,6 +1415,10 @@ static int live_loop(struct daemon *d)
 		pfd[i_stat = np++] = (struct pollfd){ .fd = d->statusfd, .events = POLLIN };
 		if (d->listenfd >= 0)
 			pfd[i_listen = np++] = (struct pollfd){ .fd = d->listenfd, .events = POLLIN };
+		if (d->bus) {
+			pfd[i_bus = np++] = (struct pollfd){ .fd = d->bus->ops->poll_fd(d->bus), .events = POLLIN };
+			pfd[i_btick = np++] = (struct pollfd){ .fd = d->busfd, .events = POLLIN };
+		}
 		for (int k = 0; k < MAX_CLIENTS; k++) {
 			i_cl[k] = -1;
 			if (d->clients[k].fd >= 0)
@@ -1207,10 +1437,14 @@ static int live_loop(struct daemon *d)
 		}
 		if (pfd[i_sync].revents & POLLIN) {
 			int n = d->syncops->read(d->sync, ev, 16);
-			for (int i = 0; i < n; i++) {
+			for (int i = 0; i < n && !end_of_source; i++) {
+				/* A finite source says when it has nothing for a pulse:
+				 * that pulse never reaches the core. */
+				if (d->camops->trigger && d->camops->trigger(d->cam, &ev[i]) == -ENODATA) {
+					end_of_source = 1;
+					break;
+				}
 				session_sync(&d->sess, now_ns(), &ev[i]);
-				if (d->camops->trigger)
-					d->camops->trigger(d->cam, &ev[i]);
 			}
 		}
 		/* Software-triggered cameras may have the frames of the pulses
@@ -1218,13 +1452,24 @@ static int live_loop(struct daemon *d)
 		if (i_cam < 0 || (pfd[i_cam].revents & POLLIN) || d->camops->trigger) {
 			rc = d->camops->dispatch(d->cam, deliver, d);
 			if (rc == -ENODATA) {
-				log_at(LOG_INFO, "main", "%s: the source has no more frames; shutting down", d->cfg.camera_source);
-				d->quit = 1;
+				end_of_source = 1;
 			} else if (rc < 0) {
 				log_at(LOG_ERROR, "camera", "%s: %s", d->camops->name, strerror(-rc));
 			}
 		}
 		t = now_ns();
+		if (end_of_source) {
+			/* Nothing more will come: publish what is open (recorded as the
+			 * expiry at its deadline) and stop. */
+			uint64_t last = core_next_deadline(d->sess.core);
+			while (last != UINT64_MAX) {
+				session_expire(&d->sess, last);
+				emit_frames(d);
+				last = core_next_deadline(d->sess.core);
+			}
+			log_at(LOG_INFO, "main", "%s: the source has no more frames; shutting down", d->cfg.camera_source);
+			d->quit = 1;
+		}
 		if (core_next_deadline(d->sess.core) <= t)
 			session_expire(&d->sess, t);
 		emit_frames(d);
@@ -1234,6 +1479,19 @@ static int live_loop(struct daemon *d)
 			if (read(d->statusfd, &x, sizeof(x)) > 0)
 				send_status(d);
 		}
+		if (i_bus >= 0 && (pfd[i_bus].revents & POLLIN))
+			bus_receive(d);
+		if (i_btick >= 0 && (pfd[i_btick].revents & POLLIN))
+			bus_tick(d);
+		if (pfd[i_stat].revents & POLLIN) {
+			struct core_status cs;
+			char line[128];
+			core_status(d->sess.core, &cs);
+			snprintf(line, sizeof(line), "%s, %.1f fps, %u marker frames", core_state_name(cs.state), cs.fps,
+				 (unsigned)d->frames_sent);
+			notify_status(line);
+		}
+		watchdog(d);
 		if (pfd[i_sig].revents & POLLIN)
 			handle_signal(d);
 		if (i_listen >= 0 && (pfd[i_listen].revents & POLLIN))
@@ -1359,7 +1617,7 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		fprintf(stderr, "doppel-capd: out of memory\n");
 		return 1;
 	}
-	d->udp = d->sigfd = d->statusfd = d->listenfd = -1;
+	d->udp = d->sigfd = d->statusfd = d->listenfd = d->busfd = -1;
 	for (int k = 0; k < MAX_CLIENTS; k++)
 		d->clients[k].fd = -1;
 	rc = parse_options(d, argc, argv, &check_only);
@@ -1378,6 +1636,12 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		code = 0;
 		goto out;
 	}
+	/* Block the signals before any backend starts a thread, so that only
+	 * the signalfd of the main loop sees them. */
+	sigaddset(&mask, SIGTERM);
+	sigaddset(&mask, SIGINT);
+	sigaddset(&mask, SIGHUP);
+	sigprocmask(SIG_BLOCK, &mask, NULL);
 	if (sodium_init() < 0) {
 		fprintf(stderr, "doppel-capd: libsodium failed to initialise\n");
 		goto out;
@@ -1414,7 +1678,7 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		resolve_markerset(d->cfg.vision_markerset, cc.markerset, sizeof(cc.markerset));
 		if ((rc = d->camops->create(&d->cam, &cc, err, sizeof(err)))) {
 			fprintf(stderr, "doppel-capd: camera %s: %s\n", d->camops->name, err);
-			code = rc == -EINVAL ? 2 : 1;
+			code = rc == -EINVAL || rc == -ENOENT ? 2 : 1;
 			goto out;
 		}
 		sync_config_default(&sc);
@@ -1456,15 +1720,17 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		code = 2;
 		goto out;
 	}
+	if (d->jsonl_path[0]) {
+		snprintf(d->jsonl_tmp, sizeof(d->jsonl_tmp), "%s.tmp%ld", d->jsonl_path, (long)getpid());
+		if (!(d->jsonl = fopen(d->jsonl_tmp, "w"))) {
+			fprintf(stderr, "doppel-capd: --out-jsonl: %s: %s\n", d->jsonl_tmp, strerror(errno));
+			goto out;
+		}
+	}
 	if (d->dump_path[0] && !(d->dump = fopen(d->dump_path, "w"))) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: %s\n", d->dump_path, strerror(errno));
 		goto out;
 	}
-	sigemptyset(&mask);
-	sigaddset(&mask, SIGTERM);
-	sigaddset(&mask, SIGINT);
-	sigaddset(&mask, SIGHUP);
-	sigprocmask(SIG_BLOCK, &mask, NULL);
 	d->sigfd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
 	d->statusfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
 	if (d->sigfd < 0 || d->statusfd < 0) {
@@ -1494,6 +1760,12 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 			fprintf(stderr, "doppel-capd: cannot start the cameras or sync: %s\n", strerror(-rc));
 			goto out;
 		}
+		/* The booth bus comes up once the cameras stream. */
+		if ((rc = open_bus(d, err, sizeof(err)))) {
+			fprintf(stderr, "doppel-capd: bus %s: %s\n", d->cfg.bus_backend, err);
+			code = rc == -EINVAL ? 2 : 1;
+			goto out;
+		}
 		if (d->cfg.frames_realtime_priority > 0) {
 			struct sched_param sp = { .sched_priority = d->cfg.frames_realtime_priority };
 			if (sched_setscheduler(0, SCHED_FIFO, &sp))
@@ -1502,7 +1774,11 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		}
 		log_at(LOG_INFO, "main", "streaming: %s cameras (%d), %s sync at %d Hz -> %s", d->camops->name, d->cal.ncams,
 		       d->syncops->name, d->cfg.camera_fps, d->cfg.network_dest);
+		d->watchdog_ns = notify_watchdog_usec() * 1000u;
+		d->t_watchdog = now_ns();
+		notify_ready();
 		code = live_loop(d);
+		notify_stopping();
 		d->syncops->stop(d->sync);
 		d->camops->stop(d->cam);
 	}
@@ -1510,19 +1786,37 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		fprintf(stderr, "doppel-capd: %s\n", err);
 		code = 1;
 	}
-	log_at(LOG_INFO, "main", "%llu marker frames sent, %llu partial", (unsigned long long)d->frames_sent,
-	       (unsigned long long)d->frames_partial);
-	if (d->latency_report && d->lat_n)
-		printf("doppel-capd: sync edge -> datagram sent over %llu frames: p50 %.0f us, p99 %.0f us, max %.0f us\n",
-		       (unsigned long long)d->lat_n, lat_pct(d, 0.5), lat_pct(d, 0.99), d->lat_max_us);
+	log_at(LOG_INFO, "main", "%llu marker frames sent (%llu partial) with %llu markers, %llu labelled",
+	       (unsigned long long)d->frames_sent, (unsigned long long)d->frames_partial,
+	       (unsigned long long)d->markers_sent, (unsigned long long)d->labelled_sent);
+	if (d->latency_report && d->lat_sync.n) {
+		printf("doppel-capd: frames available -> datagram sent over %llu frames: p50 %.0f us, p99 %.0f us, max %.0f us\n",
+		       (unsigned long long)d->lat_ready.n, lat_pct(&d->lat_ready, 0.5), lat_pct(&d->lat_ready, 0.99),
+		       d->lat_ready.max_us);
+		printf("doppel-capd: sync edge -> datagram sent (includes the %d us exposure): p50 %.0f us, p99 %.0f us, "
+		       "max %.0f us\n", d->cfg.camera_exposure_us, lat_pct(&d->lat_sync, 0.5), lat_pct(&d->lat_sync, 0.99),
+		       d->lat_sync.max_us);
+	}
 out:
 	if (report) {
 		memset(report, 0, sizeof(*report));
 		report->frames = d->frames_sent;
 		report->partial = d->frames_partial;
-		report->latency_p50_us = lat_pct(d, 0.5);
-		report->latency_p99_us = lat_pct(d, 0.99);
-		report->latency_max_us = d->lat_max_us;
+		report->ready_p50_us = lat_pct(&d->lat_ready, 0.5);
+		report->ready_p99_us = lat_pct(&d->lat_ready, 0.99);
+		report->ready_max_us = d->lat_ready.max_us;
+		report->sync_p50_us = lat_pct(&d->lat_sync, 0.5);
+		report->sync_p99_us = lat_pct(&d->lat_sync, 0.99);
+		report->sync_max_us = d->lat_sync.max_us;
+	}
+	if (d->jsonl) {
+		int bad = ferror(d->jsonl);
+		bad |= fclose(d->jsonl) != 0;
+		if (bad || rename(d->jsonl_tmp, d->jsonl_path)) {
+			fprintf(stderr, "doppel-capd: --out-jsonl: %s: %s\n", d->jsonl_path, bad ? "write error" : strerror(errno));
+			remove(d->jsonl_tmp);
+			code = 1;
+		}
 	}
 	if (d->dump && fclose(d->dump)) {
 		fprintf(stderr, "doppel-capd: --dump-frames: %s: write error\n", d->dump_path);
@@ -1536,16 +1830,19 @@ out:
 	if (d->cam)
 		d->camops->destroy(d->cam);
 	rec_reader_close(d->reader);
+	if (d->bus)
+		d->bus->ops->close(d->bus);
+	if (d->busfd >= 0)
+		close(d->busfd);
 	core_destroy(d->sess.core);
 	free(d->ms_text);
 	if (d->udp >= 0)
 		close(d->udp);
 	if (d->listenfd >= 0)
 		close(d->listenfd);
-	if (d->sigfd >= 0) {
+	if (d->sigfd >= 0)
 		close(d->sigfd);
-		sigprocmask(SIG_UNBLOCK, &mask, NULL);
-	}
+	sigprocmask(SIG_UNBLOCK, &mask, NULL);
 	if (d->statusfd >= 0)
 		close(d->statusfd);
 	for (int i = 0; i < d->noverrides; i++) {

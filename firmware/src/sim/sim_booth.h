@@ -25,6 +25,9 @@ struct sim_booth_params {
 	double peak;                     /* marker brightness, DN (220) */
 	int events;                      /* apply the scripted occlusion events */
 	int strays;                      /* static stray reflections per camera (0) */
+	int noise_frames;                /* 0: fresh noise per frame (exact); N > 0: each
+	                                    frame is drawn over one of N noise frames
+	                                    rendered at create (cheap; the daemon's sim) */
 };
 void sim_booth_params_default(struct sim_booth_params *p);
 
@@ -45,6 +48,10 @@ int sim_booth_render(struct sim_booth *b, double t, uint8_t *const *frames,
  * params ask for them. 0 or -EINVAL. */
 int sim_booth_render_script(struct sim_booth *b, int script, double cadence_hz, double t,
 			    uint8_t *const *frames, struct performer_frame *truth, int *views);
+
+/* Changes the marker brightness (DN, 0..255) of later renders: the
+ * illuminator level. 0 or -EINVAL. */
+int sim_booth_set_peak(struct sim_booth *b, double peak);
 
 /* Renders an empty booth (no performer; stray reflections and noise only),
  * as a camera sees it before the session: the frames to learn background

@@ -56,6 +56,42 @@ target_compile_definitions(firmware_tools_test PRIVATE
   DOPPEL_RECON="$<TARGET_FILE:doppel-recon>"
   DOPPEL_SIM_BOOTH="$<TARGET_FILE:doppel-sim-booth>")
 
+# doppel-capd: the pure parts (table-driven C tests, also under ASan+UBSan).
+foreach(t assembler config control recording)
+  doppel_add_c_test(firmware_capd_${t}_test
+    SOURCES test_capd_${t}.c
+    LIBS doppel::capd
+    LABELS firmware
+    SANITIZED)
+endforeach()
+foreach(t assembler config control recording)
+  target_compile_definitions(firmware_capd_${t}_test PRIVATE _GNU_SOURCE)
+endforeach()
+
+# doppel-capd end to end on loopback (the sim camera): streaming, the fault
+# tests, record -> replay, the golden recording, bad input, the control
+# channel. A few seconds each; SANITIZED, so the sanitizer build runs the
+# ASan+UBSan daemon through the same faults (a leak fails its exit code).
+add_executable(firmware_capd_daemon_test test_capd_daemon.c)
+target_link_libraries(firmware_capd_daemon_test PRIVATE doppel::capd)
+target_compile_definitions(firmware_capd_daemon_test PRIVATE _GNU_SOURCE)
+doppel_warnings(firmware_capd_daemon_test)
+add_dependencies(firmware_capd_daemon_test doppel-capd doppel-sim-booth doppel-capctl)
+if(TARGET doppel_sanitized_tests)
+  add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
+endif()
+foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images capctl)
+  add_test(NAME firmware_capd_${mode}
+    COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}
+            ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
+            $<TARGET_FILE:doppel-capctl>
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON)
+  if(DOPPEL_SANITIZE OR DOPPEL_FUZZ)
+    # The sanitized daemon is ~3x slower: the sim runs at 50 Hz there.
+    set_tests_properties(firmware_capd_${mode} PROPERTIES ENVIRONMENT DOPPEL_CAPD_TEST_FPS=50)
+  endif()
+endforeach()
 # Hardware protocol codecs (doppel::hw): booth bus + DBC, candump logs.
 doppel_add_gtest(firmware_booth_bus_test
   SOURCES test_booth_bus.cpp
@@ -114,3 +150,8 @@ add_test(NAME firmware_deb_contents_test
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/deb_contents_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(firmware_deb_contents_test PROPERTIES
   SKIP_RETURN_CODE 77 LABELS firmware TIMEOUT 300)
+doppel_add_c_test(firmware_performer_scripts_test
+  SOURCES test_performer_scripts.c
+  LIBS doppel::sim
+  LABELS firmware
+  SANITIZED)

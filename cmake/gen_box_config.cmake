@@ -14,7 +14,9 @@ set(edits
   "camera|payload|stripes"
   "vision|calibration|/var/lib/doppel/calibration.json"
   "vision|markerset|${DATA}/markersets/booth13.json"
-  "control|key_file|/etc/doppel/capd.key")
+  "control|key_file|/etc/doppel/capd.key"
+  "bus|backend|socketcan"
+  "frames|realtime_priority|50")
 foreach(e ${edits})
   string(REPLACE "|" ";" parts "${e}")
   list(GET parts 0 sec)
@@ -42,5 +44,6 @@ foreach(e ${edits})
   string(REPLACE "${found}" "\n${key} = ${val}" section "${section}")
   set(conf "${head}${section}${rest}")
 endforeach()
-file(WRITE ${OUT}.tmp "# Box defaults (doppel-box package): flex3 cameras (stripes), the calibration\n# in /var/lib/doppel, the key in /etc/doppel. The sync stays 'sim' (free-running\n# cameras) until the sync line is wired: sync.backend = gpiod drives line 0 of\n# gpiochip0 (docs/BOOTH.md, 'Wiring sync and strobe').\n${conf}")
+file(WRITE ${OUT}.tmp "# Box defaults (doppel-box package): flex3 cameras (stripes), the calibration\n# in /var/lib/doppel, the key in /etc/doppel, the booth bus on can0, SCHED_FIFO 50
+# (the unit allows it). The sync stays 'sim' (free-running\n# cameras) until the sync line is wired: sync.backend = gpiod drives line 0 of\n# gpiochip0 (docs/BOOTH.md, 'Wiring sync and strobe').\n${conf}")
 file(RENAME ${OUT}.tmp ${OUT})

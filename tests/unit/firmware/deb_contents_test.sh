@@ -37,7 +37,7 @@ grep -qx /etc/doppel/capd.conf "$ctl/conffiles" || { echo "FAIL: capd.conf is no
 # files where the unit lets the daemon write.
 dpkg-deb --fsys-tarfile "$deb" | tar -xO ./etc/doppel/capd.conf > "$out/capd.conf"
 for want in "backend = flex3" "payload = stripes" "calibration = /var/lib/doppel/calibration.json" \
-            "key_file = /etc/doppel/capd.key"; do
+            "key_file = /etc/doppel/capd.key" "backend = socketcan"; do
   grep -qx "$want" "$out/capd.conf" || { echo "FAIL: capd.conf lacks '$want'"; fail=1; }
 done
 [ $fail -eq 0 ] && echo "ok: $(basename "$deb"): $(printf '%s\n' "$list" | wc -l) entries"

@@ -47,6 +47,7 @@ struct capd_config {
 	char network_dest[CONFIG_STR_MAX];
 	char network_status_dest[CONFIG_STR_MAX];
 	int network_ttl;
+	char network_multicast_if[64];
 	int network_box_id;
 	int network_status_hz;
 	/* [control] */

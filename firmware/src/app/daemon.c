@@ -439,6 +439,16 @@ static int open_udp(struct daemon *d, const struct capd_config *c, char *err, si
 		unsigned char ttl = (unsigned char)c->network_ttl, loop = 1;
 		setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl));
 		setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop));
+		if (c->network_multicast_if[0]) {
+			struct in_addr ifa;
+			if (inet_pton(AF_INET, c->network_multicast_if, &ifa) != 1 ||
+			    setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &ifa, sizeof(ifa))) {
+				snprintf(err, errlen, "network.multicast_if: '%s' is not the IPv4 address of an interface",
+					 c->network_multicast_if);
+				close(fd);
+				return -EINVAL;
+			}
+		}
 	}
 	if (c->network_status_dest[0]) {
 		if ((rc = parse_hostport(c->network_status_dest, &d->status_dest, err, errlen, "network.status_dest"))) {
@@ -1202,7 +1212,7 @@ static void reload(struct daemon *d)
 		session_param(&d->sess, t, REC_PARAM_DEADLINE_NS, (int64_t)nc.frames_deadline_us * 1000, NULL, err,
 			      sizeof(err));
 	if (strcmp(nc.network_dest, d->cfg.network_dest) || strcmp(nc.network_status_dest, d->cfg.network_status_dest) ||
-	    nc.network_ttl != d->cfg.network_ttl) {
+	    nc.network_ttl != d->cfg.network_ttl || strcmp(nc.network_multicast_if, d->cfg.network_multicast_if)) {
 		if (open_udp(d, &nc, err, sizeof(err)))
 			log_at(LOG_ERROR, "config", "network: %s; still sending to %s", err, d->cfg.network_dest);
 	}

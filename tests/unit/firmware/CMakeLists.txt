@@ -80,13 +80,14 @@ add_dependencies(firmware_capd_daemon_test doppel-capd doppel-sim-booth doppel-c
 if(TARGET doppel_sanitized_tests)
   add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
 endif()
-foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images capctl)
+foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images capctl multicast)
   add_test(NAME firmware_capd_${mode}
     COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}
             ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
             $<TARGET_FILE:doppel-capctl>
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON)
+  set_tests_properties(firmware_capd_${mode} PROPERTIES LABELS "firmware;sanitized" TIMEOUT 60 RUN_SERIAL ON
+    SKIP_RETURN_CODE 77)
   if(DOPPEL_SANITIZE OR DOPPEL_FUZZ)
     # The sanitized daemon is ~3x slower: the sim runs at 50 Hz there.
     set_tests_properties(firmware_capd_${mode} PROPERTIES ENVIRONMENT DOPPEL_CAPD_TEST_FPS=50)

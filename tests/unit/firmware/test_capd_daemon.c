@@ -9,6 +9,7 @@
  */
 #include <errno.h>
 #include <fcntl.h>
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
@@ -895,6 +896,41 @@ static void mode_control(void)
 	close(ufd);
 }
 
+/* Multicast on loopback: 77 (skip) where the loopback interface cannot
+ * join a group. */
+static int mode_multicast(void)
+{
+	int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0), one = 1, port;
+	struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_ANY) };
+	struct ip_mreq mreq;
+	socklen_t al = sizeof(a);
+	char dest[64];
+	struct rx *r = rx_new();
+	setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+	if (bind(fd, (struct sockaddr *)&a, sizeof(a)))
+		return 77;
+	getsockname(fd, (struct sockaddr *)&a, &al);
+	port = ntohs(a.sin_port);
+	inet_pton(AF_INET, "239.255.77.1", &mreq.imr_multiaddr);
+	inet_pton(AF_INET, "127.0.0.1", &mreq.imr_interface);
+	if (setsockopt(fd, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof(mreq))) {
+		fprintf(stderr, "SKIP: cannot join a multicast group on loopback: %s\n", strerror(errno));
+		close(fd);
+		rx_free(r);
+		return 77;
+	}
+	snprintf(dest, sizeof(dest), "239.255.77.1:%d", port);
+	double t0 = now_s();
+	pid_t pid = spawn("multicast", ARGS("--camera", "sim", "--dest", dest, "--set", "network.multicast_if=127.0.0.1",
+					    "--max-frames", "60"));
+	receive(fd, -1, r, 2.5, t0);
+	CHECK_EQ(wait_exit(pid, 5), 0, "daemon exit code");
+	CHECK(r->n == 60, "marker frames from the group: %d of 60", r->n);
+	close(fd);
+	rx_free(r);
+	return 0;
+}
+
 /* doppel-capctl against a running daemon: status, a setting, snapshots
  * into a frame folder, a refused value. */
 static void mode_capctl(const char *capctl)
@@ -976,7 +1012,10 @@ int main(int argc, char **argv)
 	else if (!strcmp(argv[2], "control")) mode_control();
 	else if (!strcmp(argv[2], "bus")) mode_bus();
 	else if (!strcmp(argv[2], "images")) mode_images(argc > 4 ? argv[4] : "build/firmware/doppel-sim-booth");
-	else if (!strcmp(argv[2], "capctl")) mode_capctl(argc > 5 ? argv[5] : "build/firmware/doppel-capctl");
+	else if (!strcmp(argv[2], "multicast")) {
+		if (mode_multicast() == 77)
+			return 77;
+	} else if (!strcmp(argv[2], "capctl")) mode_capctl(argc > 5 ? argv[5] : "build/firmware/doppel-capctl");
 	else {
 		fprintf(stderr, "unknown mode %s\n", argv[2]);
 		return 2;

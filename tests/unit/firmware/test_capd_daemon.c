@@ -1000,6 +1000,16 @@ int main(int argc, char **argv)
 	snprintf(tmp, sizeof(tmp), "/tmp/capd_daemon_test_%s_%ld", argv[2], (long)getpid());
 	mkdir(tmp, 0700);
 	const char *fixtures = argc > 3 ? argv[3] : "tests/fixtures/firmware/capd";
+	{
+		/* Under qemu-user without binfmt_misc an emulated process cannot
+		 * start another arm64 program: then there is nothing to test here. */
+		pid_t pid = spawn("preflight", ARGS("--check-config"));
+		int rc = wait_exit(pid, 30);
+		if (rc == 126 || rc == 127) {
+			fprintf(stderr, "SKIP: cannot run %s from this process (exit %d)\n", capd, rc);
+			return 77;
+		}
+	}
 	if (!strcmp(argv[2], "stream")) mode_stream();
 	else if (!strcmp(argv[2], "faults-stop")) mode_faults_stop();
 	else if (!strcmp(argv[2], "faults-late")) mode_faults_late();

@@ -846,8 +846,9 @@ static int flex3_set(struct cam_dev *dev, int cam, enum cam_param p, int value)
 	case CAM_PARAM_PAYLOAD:
 		return value == CAM_PAYLOAD_STRIPES ? 0 : -EOPNOTSUPP;
 	default:
-		/* Exposure, frame rate (the sync line sets it) and test
-		 * patterns have no public command for this family. */
+		/* Exposure: the known sensor-register write (0x23 0x42 ...)
+		 * has no known unit; frame rate: the sync line sets it; test
+		 * patterns: no public command. */
 		return -EOPNOTSUPP;
 	}
 	for (int k = first; k <= last; k++) {

@@ -30,6 +30,11 @@ doppel_add_library(fake
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::io doppel::solve doppel::model)
 
+doppel_add_library(walk
+  SOURCES src/walk/walk_detector.cpp src/walk/walk_motion.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::model)
+
 foreach(app doppel_fake doppel_solve doppel_eval doppel_body_shape)
   string(REPLACE "_" "-" exe ${app})
   add_executable(${exe} apps/${app}.cpp)

@@ -45,7 +45,6 @@ Posture ScriptedPerformer::posture(double t) const
 {
 	const Skeleton &sk = skeleton_;
 	const double stepHz = options_.cadence / 120.0; // one cycle = two steps
-	Posture m;
 	double standY = -sk.offset[kLThigh].y + legLength_ * 0.995 + ankleHeight_;
 	Vec3 root(0.0, standY, 0.0);
 	double yaw = 0.0, roll = 0.0, lean = 0.0;
@@ -129,22 +128,46 @@ Posture ScriptedPerformer::posture(double t) const
 		break;
 	}
 	}
+	BodyTargets bt;
+	bt.root = root;
+	bt.yaw = yaw;
+	bt.roll = roll;
+	bt.lean = lean;
+	bt.sway = sway;
+	for (int k = 0; k < 2; ++k) {
+		bt.lift[k] = lift[k];
+		bt.stride[k] = stride[k];
+		bt.hand[k] = hand[k];
+	}
+	return posePerformer(sk, bt);
+}
+
+Posture posePerformer(const Skeleton &sk, const BodyTargets &bt)
+{
+	Posture m;
+	const double ankleHeight = -sk.offset[kLToe].y;
+	const Vec3 root = bt.root;
+	const double yaw = bt.yaw, roll = bt.roll, lean = bt.lean, sway = bt.sway;
+	const double *lift = bt.lift, *stride = bt.stride;
+	const Vec3 *hand = bt.hand;
 	Quat heading = glm::angleAxis(yaw, Vec3(0, 1, 0));
 	Quat pelvisR = heading * glm::angleAxis(roll, Vec3(0, 0, 1));
-	root += heading * Vec3(sway, 0, 0);
-	m.rootPosition = root;
+	m.rootPosition = root + heading * Vec3(sway, 0, 0);
 	m.rootRotation = quatToRotvec(pelvisR);
 	m.joints[kAbdomen - 1] = Vec3(lean * 0.5, 0, -roll * 0.5);
 	m.joints[kChest - 1] = Vec3(lean * 0.5, 0, -roll * 0.5);
+	if (bt.chestYaw != 0.0)
+		for (int j : {kAbdomen - 1, kChest - 1})
+			m.joints[j] = rotvecCompose(Vec3(0.0, 0.5 * bt.chestYaw, 0.0), m.joints[j]);
 	Pose pose = forwardKinematics(sk, m);
 	// Legs: ankles under the hips (no sway: feet stay planted), lifted and
 	// shifted by the script.
 	for (int s = 0; s < 2; ++s) {
 		int thigh = kLThigh + 4 * s;
 		Vec3 hipLocal = sk.offset[thigh];
-		Vec3 ankle = Vec3(root.x, 0.0, root.z) - heading * Vec3(sway, 0, 0) +
+		Vec3 ankle = Vec3(root.x, 0.0, root.z) +
 			     heading * Vec3(hipLocal.x, 0.0, hipLocal.z + stride[s]);
-		ankle.y = ankleHeight_ + lift[s];
+		ankle.y = ankleHeight + lift[s];
 		solve::TwoBoneChain chain{sk.offset[thigh + 1], sk.offset[thigh + 2], Vec3(0, 0, -1), 2.6};
 		// Same swivel as the solver's default performer model.
 		const Vec3 pole = solve::swivelPole(solve::PerformerModel{}.knee[s],

@@ -28,6 +28,22 @@ struct ScriptOptions {
 	double areaRadius = 0.8;     // metres (step: circle walked around)
 };
 
+// Where a scripted body is: the targets every performer is built from.
+// The pelvis sits at root (world) turned by yaw about +Y, rolled by roll,
+// shifted sideways by sway (metres along its own x); the trunk leans
+// forward by lean and twists by chestYaw (split over abdomen and chest).
+// Each ankle (0 left, 1 right) is lifted by lift and moved forward by stride
+// from under its hip (the feet do not sway); each wrist is at hand, relative
+// to its shoulder in the chest frame. Limbs follow by the solver's two-bone
+// IK, so they keep their lengths.
+struct BodyTargets {
+	model::Vec3 root{0.0};
+	double yaw = 0.0, roll = 0.0, lean = 0.0, sway = 0.0, chestYaw = 0.0;
+	double lift[2] = {0.0, 0.0}, stride[2] = {0.0, 0.0};
+	model::Vec3 hand[2] = {model::Vec3(0.0), model::Vec3(0.0)};
+};
+model::Posture posePerformer(const model::Skeleton &skeleton, const BodyTargets &targets);
+
 class ScriptedPerformer {
 public:
 	ScriptedPerformer(Script script, ScriptOptions options);

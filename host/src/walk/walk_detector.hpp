@@ -100,7 +100,8 @@ struct DetectorOptions {
 	double minStateSeconds = 0.08; // wait after a transition before the next
 	// Stop rules (see the file comment).
 	double stillSpeed = 0.10;      // m/s, both feet below this = still
-	double stillSeconds = 0.30;
+	double stillSeconds = 0.30;    // ... this long, or 1.4 x the pauses seen between
+	double maxStillSeconds = 0.45; // this player's steps + 50 ms, at most this
 	double missedStepPeriods = 2.5; // step periods without a recognised state
 	double maxMissedSeconds = 2.5;  // ... but never longer than this
 	double minConfidence = 0.5;     // solver confidence below which a foot is not seen
@@ -113,10 +114,13 @@ struct DetectorOptions {
 	double minCadence = 0.6, maxCadence = 4.0;
 	double speedRate = 2.0;        // m/s^2, how fast the reported speed follows
 	// Speed (m/s) at a step rate (steps/s), linear between rows, clamped
-	// at the ends. Walking in place is done at lower step rates than
-	// walking; the table maps 1 step/s to a slow walk and 3 steps/s to a run.
+	// at the ends. The default is WalkMotion::speedForCadence() of the
+	// shipped examples for a 1.70 m avatar (rounded; capped at the fastest
+	// run's 4 m/s): at that speed the avatar's feet cover the ground the
+	// blended stride does at the player's step rate. Build it from the
+	// WalkMotion in use to keep them matched.
 	std::vector<std::array<double, 2>> speedForCadence{
-		{0.8, 0.35}, {1.0, 0.6}, {1.5, 1.05}, {2.0, 1.5}, {2.5, 2.3}, {3.0, 3.0}, {3.5, 3.6}};
+		{0.8, 0.67}, {1.0, 0.83}, {1.5, 1.25}, {2.0, 1.83}, {2.5, 2.95}, {2.8, 4.0}};
 	// Turn: the pelvis yaw (low-passed with yawTau) relative to +Z; beyond
 	// the dead zone, turn rate = turnGain * (|yaw| - deadZone), at most
 	// maxTurnRate. Positive = to the player's left (counter-clockwise seen
@@ -194,12 +198,17 @@ private:
 	double startHeld_ = 0.0;             // seconds a full-body score has been high
 	WalkState startCandidate_ = WalkState::kNone;
 	double stateSince_ = 0.0;            // when the current state began
-	double lastRecognised_ = 0.0;        // when a state was last recognised (sum of seen time)
-	double unseenTime_ = 0.0;            // seen-time since the last recognised state
-	double stillTime_ = 0.0;
-	std::vector<double> upTimes_;        // entry times of the last "up" states
+	double unseenTime_ = 0.0;            // seen time since the last recognised state
+	double stillTime_ = 0.0;             // both feet still, seconds
+	double blindTime_ = 0.0;             // feet unseen, seconds
+	double pauseEstimate_ = 0.0;         // the player's still pause between steps, s
+	struct Transition {
+		double t;
+		int quarter; // cumulative quarter strides since the walk began
+	};
+	std::vector<Transition> transitions_; // the last two strides' transitions
+	int quarter_ = 0;
 	double cadence_ = 0.0;
-	double phaseRate_ = 0.0;             // generic time per second
 };
 
 } // namespace doppel::walk

@@ -4,10 +4,11 @@
 //
 // Keytimes are not set by hand: detectFootContacts() finds each foot's
 // ground contacts in a clip (foot low and slow, relative to the clip's own
-// floor), and the example's cycle runs from one right foot strike to the
-// next, with the left foot strike between them. Generic time g in [0, 1)
-// maps piecewise linearly onto each example's cycle: g = 0 right strike,
-// g = 0.5 left strike, g = 1 the next right strike. Walks and runs share
+// floor), and the example's cycle runs from one foot's strike to its next,
+// with the other foot's strike between them. Generic time g in [0, 1) maps
+// piecewise linearly onto each example's cycle: g = 0 right strike, g = 0.5
+// left strike, g = 1 the next right strike (a cycle that begins with the
+// left foot begins at g = 0.5 and wraps). Walks and runs share
 // these two keytimes (their other events, toe-offs, come in a different
 // order), so they blend in phase.
 //
@@ -64,15 +65,17 @@ struct Contact {
 };
 
 struct ContactOptions {
-	double heightMargin = 0.04;  // m above the foot's lowest height in the clip
+	double heightMargin = 0.04;  // m above the point's local floor
+	double floorWindow = 0.75;   // s either side: the local floor is the lowest height in it
 	double maxSpeed = 0.6;       // m/s, horizontal speed of the foot
 	double minContactSeconds = 0.06; // shorter contacts are dropped
 	double minGapSeconds = 0.06;     // shorter gaps are closed
 };
 
 // Contacts of the left (index 0) and right (index 1) foot. A foot is on
-// the ground while its ankle or toe is within heightMargin of that point's
-// lowest height in the clip and the ankle moves slower than maxSpeed.
+// the ground while its ankle or its toe base is within heightMargin of that
+// point's lowest height within floorWindow and moves horizontally slower
+// than maxSpeed (a local floor: takes drift in height, floors slope).
 std::array<std::vector<Contact>, 2> detectFootContacts(const model::Skeleton &skeleton,
 						       const std::vector<model::Posture> &frames,
 						       double frameTime, const ContactOptions &options = {});
@@ -80,9 +83,10 @@ std::array<std::vector<Contact>, 2> detectFootContacts(const model::Skeleton &sk
 // What was measured on one example.
 struct ExampleInfo {
 	std::string name;
-	double cycleBegin = 0.0, cycleEnd = 0.0; // right strike to right strike, s
-	double leftStrike = 0.0;                  // the left strike between, s
-	double speed = 0.0;   // m/s
+	int firstFoot = 1;    // the cycle runs from this foot's strike (0 left, 1 right)
+	double cycleBegin = 0.0, cycleEnd = 0.0; // ... to its next strike, s from the clip start
+	double middleStrike = 0.0;                // the other foot's strike between, s
+	double speed = 0.0;   // m/s, scaled to the avatar's legs (x avatar leg / clip leg)
 	double turn = 0.0;    // rad/s, + = left
 	double cadence = 0.0; // steps/s (2 / cycle duration)
 	bool running = false; // a flight phase: both feet off the ground in the cycle
@@ -93,6 +97,7 @@ struct WalkMotionOptions {
 	ContactOptions contacts{};
 	double turnExampleMin = 0.25;  // rad/s: examples turning faster are turning examples
 	double turnSpeedBand = 1.0;    // m/s: turn examples fade out over this speed difference
+	double minFlightSeconds = 0.04; // both feet off the ground this long = a run
 	// Leg length (hip joint above the floor, standing) of the avatar the
 	// motion is for; the pelvis height scales with it. 0 = a 1.70 m generic
 	// adult (model::makeSkeleton({})).
@@ -126,14 +131,18 @@ class WalkMotion {
 public:
 	// Throws std::invalid_argument "walk: CLIP: PROBLEM" when a clip has
 	// fewer than 2 frames, a non-positive frame time, or no complete cycle
-	// (two right foot strikes with a left one between), and when no clip is
-	// a straight example.
+	// (two strikes of one foot with one of the other between), and when no
+	// clip is a straight example.
 	explicit WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options = {});
 
 	const std::vector<ExampleInfo> &examples() const { return info_; }
 	// Blend at generic time @genericTime (wrapped into [0, 1)) for a
 	// speed (m/s) and turn rate (rad/s, + = left).
 	WalkSample sample(double genericTime, double speed, double turn) const;
+	// The speed (m/s) at which the blended stride, taken at @stepsPerSecond
+	// (2 steps per stride), covers the ground it travels: use it for
+	// DetectorOptions::speedForCadence so the feet do not slide.
+	double speedForCadence(double stepsPerSecond) const;
 	// Speed range of the straight examples.
 	double minSpeed() const { return minSpeed_; }
 	double maxSpeed() const { return maxSpeed_; }
@@ -141,9 +150,10 @@ public:
 private:
 	struct Example {
 		ExampleInfo info;
-		std::vector<model::Posture> frames; // heading-frame postures, pelvis height / leg length
+		// Heading-frame postures evenly spaced in generic time from g = 0;
+		// pelvis height as a fraction of the clip's leg length.
+		std::vector<model::Posture> frames;
 		double frameTime = 0.0;
-		int firstFrame = 0; // the frame at cycleBegin (fractional frames are interpolated)
 	};
 	model::Posture at(const Example &e, double genericTime) const;
 	std::vector<double> blendWeights(double speed, double turn) const;

@@ -26,7 +26,7 @@ doppel_add_library(io
   LIBS doppel::solve doppel::model doppel::common nlohmann_json::nlohmann_json)
 
 doppel_add_library(fake
-  SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp
+  SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp src/fake/takes.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::io doppel::solve doppel::model)
 

@@ -19,6 +19,9 @@ solve::MarkerFrame MarkerSynth::frame(const model::Pose &pose, int64_t frameNumb
 	solve::MarkerFrame f;
 	f.frame = frameNumber;
 	f.t = t;
+	for (const auto &b : options_.blackouts)
+		if (t >= b[0] && t < b[1])
+			return f; // nothing seen (the random stream is not advanced)
 	std::normal_distribution<double> noise(0.0, options_.noiseMm * 1e-3);
 	std::uniform_real_distribution<double> uni(0.0, 1.0);
 	const double frameDt = 1.0 / 120.0;

@@ -3,6 +3,7 @@
 // occlusions). Deterministic for a given seed.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -19,6 +20,9 @@ struct SynthOptions {
 	double occlusionRate = 0.0;  // occlusions started per marker per second
 	double occlusionSeconds = 0.2; // length of each occlusion
 	int cameras = 3;             // reported "cams" for a visible marker
+	// Total dropouts: frames at times in [begin, end) carry no markers and
+	// no segment poses (a player leaving the cameras' view, a blinded box).
+	std::vector<std::array<double, 2>> blackouts;
 	uint64_t seed = 1;
 };
 

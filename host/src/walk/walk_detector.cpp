@@ -37,6 +37,7 @@ int quarterOf(WalkState s)
 	return 0;
 }
 
+bool isUp(WalkState s) { return s == WalkState::kRightLegUp || s == WalkState::kLeftLegUp; }
 bool isRightSwing(WalkState s) { return s == WalkState::kRightLegUp || s == WalkState::kRightLegDown; }
 
 } // namespace
@@ -116,10 +117,18 @@ void WalkDetector::estimateVelocities(double t, const Pose &pose)
 	for (int k = 0; k < 5; ++k)
 		s.p[k] = pose.position[kPointSegment[k]];
 	history_.push_back(s);
-	// Keep the newest sample at least velocitySpan old, and the ones after it.
-	while (history_.size() > 2 && t - history_[1].t >= options_.velocitySpan)
+	// Keep the newest sample at least the longer span old, and the ones after it.
+	const double keep = std::max(options_.velocitySpan, options_.pelvisSpan);
+	while (history_.size() > 2 && t - history_[1].t >= keep)
 		history_.erase(history_.begin());
-	const Sample &old = history_.front();
+	// The newest sample at least @span old (the oldest kept if none is).
+	auto before = [&](double span) -> const Sample & {
+		for (size_t i = history_.size(); i-- > 0;)
+			if (t - history_[i].t >= span)
+				return history_[i];
+		return history_.front();
+	};
+	const Sample &old = before(options_.velocitySpan);
 	double span = t - old.t;
 	if (span < 0.5 * options_.velocitySpan || span <= 0.0)
 		return; // not enough history yet
@@ -130,6 +139,9 @@ void WalkDetector::estimateVelocities(double t, const Pose &pose)
 		Vec3 v = toHeading * ((s.p[k] - old.p[k]) / span);
 		velocity_[k] += (v - velocity_[k]) * a;
 	}
+	const Sample &far = before(options_.pelvisSpan);
+	Vec3 d = s.p[kPelvisP] - far.p[kPelvisP];
+	pelvisSpeed_ = t > far.t ? std::hypot(d.x, d.z) / (t - far.t) : 0.0;
 	haveVelocity_ = true;
 }
 
@@ -137,10 +149,12 @@ WalkScores WalkDetector::score() const
 {
 	const DetectorOptions &o = options_;
 	WalkScores sc;
-	const Vec3 &vp = velocity_[kPelvisP];
-	const double pelvis = o.pelvisStill(std::hypot(vp.x, vp.z));
+	const double pelvis = o.pelvisStill(pelvisSpeed_);
 	const double lFoot = velocity_[kLFootP].y, rFoot = velocity_[kRFootP].y;
 	const double lHand = velocity_[kLHandP].z, rHand = velocity_[kRHandP].z;
+	sc.pelvisSpeed = pelvisSpeed_;
+	sc.footVy = {lFoot, rFoot};
+	sc.handVz = {lHand, rHand};
 	using S = WalkState;
 	auto idx = [](S s) { return static_cast<size_t>(s); };
 	sc.lower[idx(S::kRightLegUp)] = std::min({o.footRising(rFoot), o.footStill(lFoot), pelvis});
@@ -254,7 +268,8 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 				status_.genericTime = stateGenericTime(cand);
 				stillTime_ = 0.0;
 				blindTime_ = 0.0;
-				pauseEstimate_ = 0.0;
+				pauseEstimate_ = o.initialPause;
+				lastStillRun_ = 0.0;
 				status_.speed = 0.0;
 			}
 		}
@@ -272,28 +287,41 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 			blindTime_ = 0.0;
 			WalkState s1 = nextWalkState(status_.state), s2 = nextWalkState(s1);
 			WalkState to = WalkState::kNone;
+			WalkState cand = WalkState::kNone;
 			if (t - stateSince_ >= o.minStateSeconds) {
 				if (lower(s1) > o.stepThreshold)
-					to = s1;
-				else if (lower(s2) > o.stepThreshold)
-					to = s2; // one state went unrecognised
+					cand = s1;
+				else if (lower(s2) > o.skipThreshold)
+					cand = s2; // one state went unrecognised
 			}
+			stepHeld_ = cand != WalkState::kNone && cand == stepCandidate_ ? stepHeld_ + dt : 0.0;
+			stepCandidate_ = cand;
+			if (cand != WalkState::kNone && stepHeld_ + 1e-9 >= o.stepHoldSeconds)
+				to = cand;
 			const double lSpeed = glm::length(velocity_[kLFootP]), rSpeed = glm::length(velocity_[kRFootP]);
 			const bool still = lSpeed < o.stillSpeed && rSpeed < o.stillSpeed;
 			if (to != WalkState::kNone) {
-				if (stillTime_ > 0.0)
-					pauseEstimate_ = std::max(0.7 * pauseEstimate_, stillTime_);
+				if (isUp(to)) // the pause before this lift: the last still run
+					pauseEstimate_ = std::max(0.7 * pauseEstimate_, std::max(stillTime_, lastStillRun_));
+				lastStillRun_ = 0.0;
 				enterState(t, to);
 				stillTime_ = 0.0;
+				stepHeld_ = 0.0;
+				stepCandidate_ = WalkState::kNone;
 			} else {
 				unseenTime_ += dt;
-				stillTime_ = still ? stillTime_ + dt : 0.0;
+				if (still) {
+					stillTime_ += dt;
+				} else if (stillTime_ > 0.0) {
+					lastStillRun_ = stillTime_;
+					stillTime_ = 0.0;
+				}
 				status_.coasting = unseenTime_ > 0.5 / cadence_;
 			}
 			// Feet still longer than the pauses between this player's steps
 			// (bounded), or no state for too long: the walk has ended.
 			const double stillLimit =
-				std::clamp(1.4 * pauseEstimate_ + 0.05, o.stillSeconds, o.maxStillSeconds);
+				std::clamp(o.stillGain * pauseEstimate_ + o.stillMargin, o.stillSeconds, o.maxStillSeconds);
 			const double missedLimit = std::min(o.maxMissedSeconds, o.missedStepPeriods / cadence_);
 			stop = stillTime_ >= stillLimit || unseenTime_ > missedLimit;
 		}

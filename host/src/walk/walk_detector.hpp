@@ -32,8 +32,8 @@
 // Beyond the paper: a missed state does not stop the walk. The state may
 // skip ahead by up to two states (a step whose "down" or "up" went
 // unrecognised), and the walk ends only when
-//  - both feet have been still (speed below stillSpeed) for
-//    stillSeconds, or
+//  - both feet have been still (speed below stillSpeed) for longer than
+//    the pauses between this player's steps (with a margin, bounded), or
 //  - no state has been recognised for missedStepPeriods of the current
 //    step period while the feet still move (a hesitant or noisy step),
 // and frames whose foot confidence is below minConfidence (a marker
@@ -91,24 +91,37 @@ struct DetectorOptions {
 	Membership footRising{0.30, 0.30, +1};   // vertical velocity of the lifted foot
 	Membership footFalling{-0.25, 0.25, -1}; // vertical velocity of the lowering foot
 	Membership footStill{0.0, 0.30, 0};      // vertical velocity of the standing foot
-	Membership pelvisStill{0.0, 0.25, 0};    // horizontal speed of the pelvis
+	Membership pelvisStill{0.0, 0.40, 0};    // horizontal speed of the pelvis (over pelvisSpan)
 	Membership handForward{0.15, 0.15, +1};  // forward velocity of the forward-swinging hand
 	Membership handBackward{-0.15, 0.15, -1};
 	double startThreshold = 0.5;   // full-body score that starts a walk
 	double startHoldSeconds = 0.05; // ... held this long
 	double stepThreshold = 0.4;    // lower-body score that moves the state on
+	double stepHoldSeconds = 0.03; // ... held this long (noise spikes are shorter)
+	double skipThreshold = 0.65;   // score that moves it on by two states (one was missed)
 	double minStateSeconds = 0.08; // wait after a transition before the next
 	// Stop rules (see the file comment).
 	double stillSpeed = 0.10;      // m/s, both feet below this = still
-	double stillSeconds = 0.30;    // ... this long, or 1.4 x the pauses seen between
-	double maxStillSeconds = 0.45; // this player's steps + 50 ms, at most this
+	// ... for stillGain x the longest recent pause between this player's
+	// steps + stillMargin, within [stillSeconds, maxStillSeconds]. The
+	// pause estimate starts at initialPause and follows the pauses seen
+	// (a maximum that decays by 30 % a step).
+	double stillGain = 1.3;
+	double stillMargin = 0.12;
+	double stillSeconds = 0.25;
+	double maxStillSeconds = 0.40;
+	double initialPause = 0.30;
 	double missedStepPeriods = 2.5; // step periods without a recognised state
 	double maxMissedSeconds = 2.5;  // ... but never longer than this
 	double minConfidence = 0.5;     // solver confidence below which a foot is not seen
 	// Velocity estimate: central difference over this span, then a
 	// first-order low-pass with this time constant.
-	double velocitySpan = 0.04;
-	double velocityTau = 0.03;
+	double velocitySpan = 0.08;
+	double velocityTau = 0.04;
+	// The pelvis' horizontal speed is its travel over this span: the
+	// sideways shift over the standing foot of every step averages out,
+	// stepping around the area does not.
+	double pelvisSpan = 0.30;
 	// Cadence and speed.
 	double initialCadence = 1.5;   // steps/s assumed until two steps are seen
 	double minCadence = 0.6, maxCadence = 4.0;
@@ -137,6 +150,11 @@ struct WalkScores {
 	double fullRightUp = 0.0, fullLeftUp = 0.0;
 	// Lower-body (eq. 9) score of each state, indexed by WalkState (0 unused).
 	std::array<double, 5> lower{};
+	// The velocities they were computed from (m/s, heading frame): pelvis
+	// horizontal speed, vertical velocity of each ankle and forward
+	// velocity of each wrist (index 0 left, 1 right).
+	double pelvisSpeed = 0.0;
+	std::array<double, 2> footVy{}, handVz{};
 	// How walking-like the arms are: the hand memberships of the current
 	// phase's swing (0..1), for the upper-body weight of section 6.3.
 	double armSwing = 0.0;
@@ -190,18 +208,22 @@ private:
 	int64_t starts_ = 0;
 	std::vector<Sample> history_;        // recent positions, oldest first
 	std::array<Vec3, 5> velocity_{};     // heading frame, low-passed
+	double pelvisSpeed_ = 0.0;           // horizontal, over pelvisSpan
 	bool haveVelocity_ = false;
 	double lastT_ = 0.0;
 	bool haveLast_ = false;
 	double yaw_ = 0.0;
 	bool haveYaw_ = false;
 	double startHeld_ = 0.0;             // seconds a full-body score has been high
+	double stepHeld_ = 0.0;              // seconds the next state's score has been high
+	WalkState stepCandidate_ = WalkState::kNone;
 	WalkState startCandidate_ = WalkState::kNone;
 	double stateSince_ = 0.0;            // when the current state began
 	double unseenTime_ = 0.0;            // seen time since the last recognised state
 	double stillTime_ = 0.0;             // both feet still, seconds
 	double blindTime_ = 0.0;             // feet unseen, seconds
 	double pauseEstimate_ = 0.0;         // the player's still pause between steps, s
+	double lastStillRun_ = 0.0;          // length of the last still run since a transition
 	struct Transition {
 		double t;
 		int quarter; // cumulative quarter strides since the walk began

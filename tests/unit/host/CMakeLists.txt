@@ -10,3 +10,5 @@ add_test(NAME host_cli_test
 set_tests_properties(host_cli_test PROPERTIES TIMEOUT 120 LABELS host)
 doppel_add_gtest(host_fake_test SOURCES fake_test.cpp LIBS doppel::fake doppel::io LABELS host)
 doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::io LABELS host)
+doppel_add_gtest(host_walk_acceptance_test SOURCES walk_acceptance_test.cpp
+  LIBS doppel::walk doppel::fake doppel::io doppel::solve LABELS host)

@@ -118,7 +118,7 @@ void WalkDetector::estimateVelocities(double t, const Pose &pose)
 		s.p[k] = pose.position[kPointSegment[k]];
 	history_.push_back(s);
 	// Keep the newest sample at least the longer span old, and the ones after it.
-	const double keep = std::max(options_.velocitySpan, options_.pelvisSpan);
+	const double keep = std::max({options_.velocitySpan, options_.pelvisSpan, options_.startPelvisSpan});
 	while (history_.size() > 2 && t - history_[1].t >= keep)
 		history_.erase(history_.begin());
 	// The newest sample at least @span old (the oldest kept if none is).
@@ -139,9 +139,21 @@ void WalkDetector::estimateVelocities(double t, const Pose &pose)
 		Vec3 v = toHeading * ((s.p[k] - old.p[k]) / span);
 		velocity_[k] += (v - velocity_[k]) * a;
 	}
-	const Sample &far = before(options_.pelvisSpan);
-	Vec3 d = s.p[kPelvisP] - far.p[kPelvisP];
-	pelvisSpeed_ = t > far.t ? std::hypot(d.x, d.z) / (t - far.t) : 0.0;
+	auto travel = [&](double span) {
+		const Sample &far = before(span);
+		Vec3 d = s.p[kPelvisP] - far.p[kPelvisP];
+		return t > far.t ? std::hypot(d.x, d.z) / (t - far.t) : 0.0;
+	};
+	pelvisSpeed_ = travel(options_.pelvisSpan);
+	startPelvisSpeed_ = travel(options_.startPelvisSpan);
+	// Each foot's floor: its lowest height, rising at floorLeak while the
+	// foot is higher (a floor that is never revisited is forgotten).
+	for (int k = 0; k < 2; ++k) {
+		double y = s.p[kLFootP + k].y;
+		floor_[k] = haveFloor_ ? std::min(floor_[k] + options_.floorLeak * dt, y) : y;
+		footHeight_[k] = y - floor_[k];
+	}
+	haveFloor_ = true;
 	haveVelocity_ = true;
 }
 
@@ -165,8 +177,15 @@ WalkScores WalkDetector::score() const
 	// feet is not a step.
 	const double armsRight = std::min(o.handForward(lHand), o.handBackward(rHand));
 	const double armsLeft = std::min(o.handForward(rHand), o.handBackward(lHand));
-	sc.fullRightUp = std::min(sc.lower[idx(S::kRightLegUp)], armsRight);
-	sc.fullLeftUp = std::min(sc.lower[idx(S::kLeftLegUp)], armsLeft);
+	// The start asks more than eq. 8 (see DetectorOptions): the pelvis
+	// still over the longer span, the standing foot on the floor and the
+	// lifted foot going up rather than forward.
+	const double startPelvis = o.startPelvisStill(startPelvisSpeed_);
+	const Vec3 &vl = velocity_[kLFootP], &vr = velocity_[kRFootP];
+	const double lDown = o.footDown(footHeight_[0]), rDown = o.footDown(footHeight_[1]);
+	const double lInPlace = o.footInPlace(std::hypot(vl.x, vl.z)), rInPlace = o.footInPlace(std::hypot(vr.x, vr.z));
+	sc.fullRightUp = std::min({sc.lower[idx(S::kRightLegUp)], armsRight, startPelvis, lDown, rInPlace});
+	sc.fullLeftUp = std::min({sc.lower[idx(S::kLeftLegUp)], armsLeft, startPelvis, rDown, lInPlace});
 	if (status_.walking)
 		sc.armSwing = isRightSwing(status_.state) ? armsRight : armsLeft;
 	else

@@ -21,7 +21,10 @@
 // States (Fig. 9): right leg up -> right leg down -> left leg up -> left
 // leg down -> right leg up ... The full-body score of an "up" state (eq. 8)
 // is min(foot rising, pelvis horizontally still, opposite hand forward,
-// same-side hand backward); the lower-body score of any state (eq. 9) is
+// same-side hand backward), to which we add the other foot still and on
+// its floor, the lifted foot not travelling and the pelvis still over a
+// longer span (the last steps of stepping around the area otherwise pass
+// for a start); the lower-body score of any state (eq. 9) is
 // min(this foot's vertical membership, the other foot still, pelvis still).
 // A walk starts when a full-body "up" score stays above startThreshold for
 // startHoldSeconds. While walking, the state moves on when the lower-body
@@ -94,6 +97,16 @@ struct DetectorOptions {
 	Membership pelvisStill{0.0, 0.40, 0};    // horizontal speed of the pelvis (over pelvisSpan)
 	Membership handForward{0.15, 0.15, +1};  // forward velocity of the forward-swinging hand
 	Membership handBackward{-0.15, 0.15, -1};
+	// Start only (beyond eq. 8, so that the last steps of stepping around
+	// the area, a squat or a sway do not start a walk): the pelvis'
+	// horizontal speed over startPelvisSpan, the standing foot's height
+	// above its floor (footDown), the lifted foot's horizontal speed
+	// (footInPlace).
+	Membership startPelvisStill{0.0, 0.25, 0};
+	double startPelvisSpan = 0.60;
+	Membership footDown{0.0, 0.06, 0};
+	Membership footInPlace{0.0, 1.0, 0};
+	double floorLeak = 0.02;       // m/s: how fast a foot's floor estimate rises
 	double startThreshold = 0.5;   // full-body score that starts a walk
 	double startHoldSeconds = 0.05; // ... held this long
 	double stepThreshold = 0.4;    // lower-body score that moves the state on
@@ -209,6 +222,9 @@ private:
 	std::vector<Sample> history_;        // recent positions, oldest first
 	std::array<Vec3, 5> velocity_{};     // heading frame, low-passed
 	double pelvisSpeed_ = 0.0;           // horizontal, over pelvisSpan
+	double startPelvisSpeed_ = 0.0;      // horizontal, over startPelvisSpan
+	std::array<double, 2> floor_{}, footHeight_{}; // per foot, m
+	bool haveFloor_ = false;
 	bool haveVelocity_ = false;
 	double lastT_ = 0.0;
 	bool haveLast_ = false;

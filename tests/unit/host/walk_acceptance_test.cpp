@@ -7,13 +7,14 @@
 // Tuning and held-out data: the thresholds in walk::DetectorOptions were
 // chosen on takes of seeds 1 - 8 (kTuneSeeds). These tests run on seeds
 // 101 - 112 (kHeldOutSeeds), which were not looked at while tuning; the
-// no-false-start test uses its own seeds 201 - 210. Set DOPPEL_WALK_REPORT=1
+// no-false-start test runs seeds 301 - 310 (its thresholds were checked on mixed takes of seeds 1 - 30). Set DOPPEL_WALK_REPORT=1
 // to print the figures of every take.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <random>
 
 #include "fake/marker_synth.hpp"
 #include "fake/takes.hpp"
@@ -53,7 +54,7 @@ struct Frame {
 
 // The take through markers, calibration, solver and detector.
 std::vector<Frame> run(const fake::Take &take, uint64_t seed, std::vector<std::array<double, 2>> blackouts = {},
-		       walk::WalkDetector *detectorOut = nullptr)
+		       walk::WalkDetector *detectorOut = nullptr, bool ignoreConfidence = false)
 {
 	static const solve::MarkerSet ms = io::loadMarkerSet("data/markersets/booth13.json");
 	fake::SynthOptions so;
@@ -80,7 +81,7 @@ std::vector<Frame> run(const fake::Take &take, uint64_t seed, std::vector<std::a
 		solve::SolveResult r = solver.solve(f);
 		if (!r.valid)
 			continue;
-		out.push_back({f.t, det.update(f.t, r.pose, &r.confidence)});
+		out.push_back({f.t, det.update(f.t, r.pose, ignoreConfidence ? nullptr : &r.confidence)});
 	}
 	return out;
 }
@@ -182,4 +183,131 @@ TEST(WalkAcceptance, StartsStopsAndSpeedRisesWithCadence)
 	}
 	if (report())
 		std::printf("worst start latency %.2f s, worst stop latency %.2f s\n", worstStart, worstStop);
+}
+
+// legend: cadence of the take; a 150 ms total marker dropout (no markers,
+// no cluster poses) 2 - 3.5 s into the walk, at a time drawn per seed.
+TEST(WalkAcceptance, TotalDropoutMidWalkDoesNotStopIt)
+{
+	const double cadences[] = {1.0, 1.5, 2.0};
+	int takes = 0, blindStops = 0;
+	for (uint64_t seed : seeds()) {
+		for (double cadence : cadences) {
+			fake::Take take = *fake::namedTake(takeFor(cadence), seed);
+			const auto &g = take.walks()[0];
+			std::mt19937_64 rng(seed * 7 + static_cast<uint64_t>(cadence * 10));
+			double at = g.start + std::uniform_real_distribution<double>(2.0, 3.5)(rng);
+			auto frames = run(take, seed, {{at, at + 0.150}});
+			WalkFigures w = measure(frames, g);
+			print("dropout", seed, take, w);
+			SCOPED_TRACE(testing::Message() << "seed " << seed << " cadence " << cadence << " dropout at " << at);
+			EXPECT_EQ(w.starts, 1);
+			EXPECT_EQ(w.stopsInside, 0);
+			EXPECT_LE(w.stopLatency, 0.6);
+			// The detector saw the dropout (the solver's confidence fell) and
+			// coasted through it.
+			int coasting = 0;
+			for (const Frame &f : frames)
+				coasting += f.t >= at && f.t < at + 0.3 && f.status.coasting;
+			EXPECT_GT(coasting, 0);
+			// Without the solver's confidence the held and then snapping
+			// markers are taken at face value: how often that stops the walk.
+			++takes;
+			blindStops += measure(run(take, seed, {{at, at + 0.150}}, nullptr, true), g).stopsInside > 0;
+		}
+	}
+	if (report())
+		std::printf("dropout: %d of %d takes stop when the detector ignores the solver's confidence\n", blindStops,
+			    takes);
+}
+
+// legend: one step of the walk lifts 35 % of the height and lasts 30 %
+// longer (walk-hesitant: the fifth step, 1.5 Hz).
+TEST(WalkAcceptance, HesitantStepDoesNotStopIt)
+{
+	for (uint64_t seed : seeds()) {
+		fake::Take take = *fake::namedTake("walk-hesitant", seed);
+		WalkFigures w = measure(run(take, seed), take.walks()[0]);
+		print("hesitant", seed, take, w);
+		SCOPED_TRACE(testing::Message() << "seed " << seed);
+		EXPECT_EQ(w.starts, 1);
+		EXPECT_EQ(w.stopsInside, 0);
+	}
+}
+
+// legend: walking in place at 1.5 Hz; 3 s in, the pelvis turns 30 degrees
+// to the left (even seeds) or the right (odd seeds) and stays there.
+TEST(WalkAcceptance, TurningThePelvisTurnsTheWalk)
+{
+	for (uint64_t seed : seeds()) {
+		const double sign = seed % 2 == 0 ? 1.0 : -1.0;
+		std::vector<fake::Segment> segs = {{fake::Activity::kIdle, 3.0},
+						   {fake::Activity::kWalkInPlace, 9.0, 1.5, sign * 30.0 * M_PI / 180.0, 3.0},
+						   {fake::Activity::kIdle, 3.0}};
+		fake::Take take(segs, fake::drawStyle(seed), seed);
+		const auto &g = take.walks()[0];
+		auto frames = run(take, seed);
+		WalkFigures w = measure(frames, g);
+		print("turn", seed, take, w);
+		// Before the turn (walking, the pelvis facing the screen): no turn.
+		double before = 0.0, heading = 0.0;
+		for (const Frame &f : frames) {
+			if (f.t > g.start + 1.5 && f.t < g.start - fake::Take::blendSeconds + 3.0 && f.status.walking)
+				before = std::max(before, std::abs(f.status.turn));
+			if (f.status.walking)
+				heading += f.status.turn / kFps;
+		}
+		SCOPED_TRACE(testing::Message() << "seed " << seed << " sign " << sign);
+		EXPECT_EQ(w.starts, 1);
+		EXPECT_EQ(w.stopsInside, 0);
+		EXPECT_LT(before, 0.05);
+		EXPECT_GT(w.turn * sign, 0.4); // rad/s, the last 3 s
+		EXPECT_GT(heading * sign, 1.5); // rad the avatar turned over the walk
+		if (report())
+			std::printf("turn       seed %3llu  before %.3f rad/s  after %+.2f rad/s  heading %+.2f rad\n",
+				    static_cast<unsigned long long>(seed), before, w.turn, heading);
+	}
+}
+
+// legend: ten takes of 63 s (3 s idle, then idle, punches, sway, squats and
+// laps of stepping around in a seeded order), seeds 301 - 310: 10.5 min.
+TEST(WalkAcceptance, NoFalseStartsInTenMinutesOfOtherMotion)
+{
+	int starts = 0;
+	double seconds = 0.0, worstFull = 0.0;
+	for (uint64_t seed = 301; seed <= 310; ++seed) {
+		fake::Take take = *fake::namedTake("mixed", seed);
+		ASSERT_TRUE(take.walks().empty());
+		walk::WalkDetector det;
+		auto frames = run(take, seed, {}, &det);
+		for (const Frame &f : frames) {
+			worstFull = std::max({worstFull, f.status.scores.fullRightUp, f.status.scores.fullLeftUp});
+			if (f.status.started) {
+				++starts;
+				ADD_FAILURE() << "seed " << seed << ": a walk started at " << f.t << " s";
+			}
+		}
+		seconds += take.duration();
+		EXPECT_EQ(det.starts(), 0);
+	}
+	EXPECT_GE(seconds, 600.0);
+	EXPECT_EQ(starts, 0);
+	if (report())
+		std::printf("no-walk takes: %.0f s, %d starts, highest full-body score %.2f (start threshold %.2f)\n",
+			    seconds, starts, worstFull, walk::DetectorOptions{}.startThreshold);
+}
+
+// legend: walking in place at 3 steps/s: running speeds.
+TEST(WalkAcceptance, HighCadenceGivesRunningSpeed)
+{
+	for (uint64_t seed : seeds()) {
+		fake::Take take = *fake::namedTake("walk-3hz", seed);
+		WalkFigures w = measure(run(take, seed), take.walks()[0]);
+		print("walk-3hz", seed, take, w);
+		SCOPED_TRACE(testing::Message() << "seed " << seed);
+		EXPECT_EQ(w.starts, 1);
+		EXPECT_EQ(w.stopsInside, 0);
+		EXPECT_NEAR(w.cadence, 3.0, 0.45);
+		EXPECT_GT(w.speed, 3.0); // the shipped runs are 3.0 and 4.0 m/s, the fast walk 2.0
+	}
 }

@@ -12,3 +12,4 @@ doppel_add_gtest(host_fake_test SOURCES fake_test.cpp LIBS doppel::fake doppel::
 doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::io LABELS host)
 doppel_add_gtest(host_walk_acceptance_test SOURCES walk_acceptance_test.cpp
   LIBS doppel::walk doppel::fake doppel::io doppel::solve LABELS host)
+doppel_add_gtest(host_walk_test SOURCES walk_test.cpp LIBS doppel::walk doppel::fake doppel::io LABELS host)

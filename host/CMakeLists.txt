@@ -50,6 +50,11 @@ if(TARGET bench_solve)
   target_compile_definitions(bench_solve PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
+doppel_add_benchmark(bench_walk SOURCES bench/bench_walk.cpp LIBS doppel::walk doppel::fake doppel::io)
+if(TARGET bench_walk)
+  target_compile_definitions(bench_walk PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()
+
 doppel_add_fuzzer(fuzz_bvh SOURCES fuzz/fuzz_bvh.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/bvh)
 doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS doppel::io

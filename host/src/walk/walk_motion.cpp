@@ -52,28 +52,6 @@ Posture lerpPosture(const Posture &a, const Posture &b, double u)
 	return m;
 }
 
-// Weighted mean of rotations: the normalised sum of quaternions, each
-// flipped to the hemisphere of the first (q and -q are the same rotation).
-class RotationMean {
-public:
-	void add(const Vec3 &rv, double w)
-	{
-		Quat q = rotvecToQuat(rv);
-		if (!haveRef_) {
-			ref_ = q;
-			haveRef_ = true;
-		}
-		if (glm::dot(q, ref_) < 0.0)
-			q = -q;
-		sum_ = Quat(sum_.w + w * q.w, sum_.x + w * q.x, sum_.y + w * q.y, sum_.z + w * q.z);
-	}
-	Vec3 mean() const { return quatToRotvec(sum_); } // quatToRotvec normalises
-private:
-	Quat sum_{0.0, 0.0, 0.0, 0.0};
-	Quat ref_{1.0, 0.0, 0.0, 0.0};
-	bool haveRef_ = false;
-};
-
 } // namespace
 
 std::vector<std::string> defaultExampleNames()
@@ -312,7 +290,14 @@ WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options
 			local.push_back(m);
 		}
 		local.pop_back(); // g = 1 is g = 0 again
-		ex.frames = std::move(local);
+		for (const Posture &m : local) {
+			ex.rootPosition.push_back(m.rootPosition);
+			std::array<Quat, kJointCount + 1> q;
+			q[0] = rotvecToQuat(m.rootRotation);
+			for (int j = 0; j < kJointCount; ++j)
+				q[1 + j] = rotvecToQuat(m.joints[j]);
+			ex.rotation.push_back(q);
+		}
 		examples_.push_back(std::move(ex));
 	}
 	for (int i = 0; i < static_cast<int>(examples_.size()); ++i) {
@@ -357,16 +342,6 @@ double WalkMotion::speedForCadence(double stepsPerSecond) const
 	return 0.5 * (lo + hi);
 }
 
-Posture WalkMotion::at(const Example &e, double g) const
-{
-	const int n = static_cast<int>(e.frames.size());
-	double f = g * n;
-	int i = static_cast<int>(std::floor(f));
-	double u = f - i;
-	i = ((i % n) + n) % n;
-	return lerpPosture(e.frames[i], e.frames[(i + 1) % n], u);
-}
-
 std::vector<double> WalkMotion::blendWeights(double speed, double turn) const
 {
 	std::vector<double> w(examples_.size(), 0.0);
@@ -408,27 +383,45 @@ WalkSample WalkMotion::sample(double genericTime, double speed, double turn) con
 	WalkSample out;
 	double g = std::isfinite(genericTime) ? genericTime - std::floor(genericTime) : 0.0;
 	out.weights = blendWeights(speed, turn);
-	RotationMean root;
-	std::array<RotationMean, kJointCount> joints;
+	// One weighted sum over the examples and the two stored frames around g
+	// (linear interpolation between frames 1/120 s apart), quaternions
+	// flipped to the first one's hemisphere, then normalised: a
+	// weighted mean of the rotations.
+	std::array<Quat, kJointCount + 1> sum;
+	sum.fill(Quat(0.0, 0.0, 0.0, 0.0));
+	const std::array<Quat, kJointCount + 1> *ref = nullptr;
 	Vec3 pos(0.0);
 	for (size_t k = 0; k < examples_.size(); ++k) {
-		double w = out.weights[k];
+		const double w = out.weights[k];
 		if (w <= 0.0)
 			continue;
 		const Example &e = examples_[k];
-		Posture m = at(e, g);
-		pos += w * m.rootPosition;
-		root.add(m.rootRotation, w);
-		for (int j = 0; j < kJointCount; ++j)
-			joints[j].add(m.joints[j], w);
+		const int n = static_cast<int>(e.rotation.size());
+		const double f = g * n;
+		const int i0 = std::min(static_cast<int>(f), n - 1), i1 = (i0 + 1) % n;
+		const double u = f - i0;
+		for (int side = 0; side < 2; ++side) {
+			const int i = side == 0 ? i0 : i1;
+			const double wi = w * (side == 0 ? 1.0 - u : u);
+			if (wi <= 0.0)
+				continue;
+			if (!ref)
+				ref = &e.rotation[i];
+			pos += wi * e.rootPosition[i];
+			for (int j = 0; j <= kJointCount; ++j) {
+				const Quat &q = e.rotation[i][j];
+				const double s = glm::dot(q, (*ref)[j]) < 0.0 ? -wi : wi;
+				sum[j] = Quat(sum[j].w + s * q.w, sum[j].x + s * q.x, sum[j].y + s * q.y, sum[j].z + s * q.z);
+			}
+		}
 		out.stridePeriod += w * (e.info.cycleEnd - e.info.cycleBegin);
 		if (e.info.running)
 			out.runWeight += w;
 	}
 	out.posture.rootPosition = Vec3(pos.x, pos.y * legLength_, pos.z);
-	out.posture.rootRotation = root.mean();
+	out.posture.rootRotation = quatToRotvec(sum[0]); // quatToRotvec normalises
 	for (int j = 0; j < kJointCount; ++j)
-		out.posture.joints[j] = joints[j].mean();
+		out.posture.joints[j] = quatToRotvec(sum[1 + j]);
 	return out;
 }
 

@@ -150,12 +150,14 @@ public:
 private:
 	struct Example {
 		ExampleInfo info;
-		// Heading-frame postures evenly spaced in generic time from g = 0;
-		// pelvis height as a fraction of the clip's leg length.
-		std::vector<model::Posture> frames;
+		// Heading-frame postures evenly spaced in generic time from g = 0:
+		// the pelvis position (height as a fraction of the clip's leg
+		// length) and the root and joint rotations as quaternions (index 0
+		// the root, 1 + j joint j), so that a sample is one weighted sum.
+		std::vector<Vec3> rootPosition;
+		std::vector<std::array<model::Quat, model::kJointCount + 1>> rotation;
 		double frameTime = 0.0;
 	};
-	model::Posture at(const Example &e, double genericTime) const;
 	std::vector<double> blendWeights(double speed, double turn) const;
 
 	WalkMotionOptions options_;

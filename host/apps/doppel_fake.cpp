@@ -20,6 +20,7 @@
 #include "doppel/wire.hpp"
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
+#include "fake/takes.hpp"
 #include "io/receiver.hpp"
 #include "io/udp_sender.hpp"
 #include "io/bvh.hpp"
@@ -34,7 +35,7 @@ using namespace doppel;
 namespace {
 
 const char *kHelp =
-	"usage: doppel-fake (--bvh FILE | --performer NAME | --replay FILE) [options]\n"
+	"usage: doppel-fake (--bvh FILE | --performer NAME | --take NAME | --replay FILE) [options]\n"
 	"Fake marker frames from a BVH clip or a scripted performer, for host-only\n"
 	"runs and tests, or replay recorded ones (marker JSONL) as the box sends them.\n"
 	"\n"
@@ -46,8 +47,13 @@ const char *kHelp =
 	"                      options; frame numbers up to 2^32-1, gaps up to 10 s\n"
 	"  --performer NAME    idle, sway, punches, walk, turn, squat, step or arms\n"
 	"                      (arms: straight-arm circles, the calibration move)\n"
+	"  --take NAME         a seeded take for the walking tests: walk-1hz, walk-1.5hz,\n"
+	"                      walk-2hz, walk-3hz (cadence in steps/s), walk-turn,\n"
+	"                      walk-hesitant, walk-dropout or mixed (no walking); --seed\n"
+	"                      draws the body and style, whose noise is the default\n"
+	"                      --noise-mm (host/src/fake/takes.hpp)\n"
 	"  --seconds S         scripted performers: length (default 10)\n"
-	"  --fps F             scripted performers: frame rate (default 100)\n"
+	"  --fps F             scripted performers and takes: frame rate (default 100)\n"
 	"  --height M          scripted performers: stature (default 1.70)\n"
 	"  --arm-scale K, --leg-scale K  scripted performers: proportions (default 1)\n"
 	"  --cadence N         walk/turn/step: steps per minute (default 110)\n"
@@ -101,7 +107,7 @@ struct Packet {
 int main(int argc, char **argv)
 {
 	cli::Args args(argc, argv,
-		       {"--bvh", "--performer", "--replay", "--seconds", "--fps", "--height", "--arm-scale",
+		       {"--bvh", "--performer", "--take", "--replay", "--seconds", "--fps", "--height", "--arm-scale",
 			"--leg-scale", "--cadence", "--jointmap", "--scale", "--markerset", "--noise-mm",
 			"--dropout", "--occlusion-rate", "--occlusion-s", "--seed", "--out", "--truth",
 			"--udp", "--latency-ms", "--jitter-ms", "--packet-loss", "--box-id"},
@@ -137,6 +143,33 @@ int main(int argc, char **argv)
 		std::fprintf(stderr, "doppel-fake: give one of --bvh, --performer and --replay\n");
 		return 2;
 	}
+	if (sources > 0 && args.has("--take")) {
+		std::fprintf(stderr, "doppel-fake: --take: not with --bvh, --performer or --replay\n");
+		return 2;
+	}
+	std::optional<fake::Take> take;
+	if (args.has("--take")) {
+		for (const char *opt : {"--seconds", "--height", "--arm-scale", "--leg-scale", "--cadence", "--jointmap",
+					"--scale"}) {
+			if (args.has(opt)) {
+				std::fprintf(stderr, "doppel-fake: %s: not with --take (the seed draws the body and style)\n",
+					     opt);
+				return 2;
+			}
+		}
+		std::string name = args.str("--take", "");
+		take = fake::namedTake(name, so.seed);
+		if (!take) {
+			std::string all;
+			for (const auto &n : fake::takeNames())
+				all += (all.empty() ? "" : ", ") + n;
+			std::fprintf(stderr, "doppel-fake: --take: unknown '%s' (one of %s)\n", name.c_str(), all.c_str());
+			return 2;
+		}
+		if (!args.has("--noise-mm"))
+			so.noiseMm = take->style().noiseMm;
+		so.blackouts = take->blackouts();
+	}
 	if (args.has("--replay")) {
 		for (const char *opt : {"--noise-mm", "--dropout", "--occlusion-rate", "--occlusion-s", "--truth", "--seconds",
 					"--fps", "--height", "--arm-scale", "--leg-scale", "--cadence", "--jointmap",
@@ -149,7 +182,7 @@ int main(int argc, char **argv)
 		}
 	}
 	std::optional<fake::Script> script;
-	if (!args.has("--bvh") && !args.has("--replay")) {
+	if (!args.has("--bvh") && !args.has("--replay") && !take) {
 		std::string name = args.str("--performer", "idle");
 		script = fake::scriptFromName(name);
 		if (!script) {
@@ -192,6 +225,9 @@ int main(int argc, char **argv)
 			}
 			frames = static_cast<int>(recorded.size());
 			dt = 0.0;
+		} else if (take) {
+			dt = 1.0 / fps;
+			frames = std::max(1, static_cast<int>(take->duration() * fps));
 		} else if (script) {
 			performer = std::make_unique<fake::ScriptedPerformer>(*script, sc);
 			dt = 1.0 / fps;
@@ -210,7 +246,9 @@ int main(int argc, char **argv)
 		// their first frame's time.
 		const double t0 = recorded.empty() ? 0.0 : recorded.front().t;
 		auto poseAt = [&](int i) {
-			assert(clip || performer);
+			assert(clip || performer || take);
+			if (take)
+				return model::forwardKinematics(take->skeleton(), take->posture(i * dt));
 			return clip ? clip->pose(i)
 				    : model::forwardKinematics(performer->skeleton(), performer->posture(i * dt));
 		};

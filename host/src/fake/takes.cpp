@@ -231,7 +231,7 @@ std::vector<Segment> mixedSegments(double seconds, uint64_t seed)
 
 std::vector<std::string> takeNames()
 {
-	return {"walk-1hz", "walk-1.5hz", "walk-2hz", "walk-3hz", "walk-turn", "walk-hesitant", "mixed"};
+	return {"walk-1hz", "walk-1.5hz", "walk-2hz", "walk-3hz", "walk-turn", "walk-hesitant", "walk-dropout", "mixed"};
 }
 
 std::optional<Take> namedTake(const std::string &name, uint64_t seed)
@@ -257,11 +257,20 @@ std::optional<Take> namedTake(const std::string &name, uint64_t seed)
 	else if (name == "walk-hesitant") {
 		segs = walk(1.5);
 		segs[1].hesitantStep = 4;
-	} else if (name == "mixed")
+	} else if (name == "walk-dropout") {
+		segs = walk(1.5);
+	} else if (name == "mixed") {
 		segs = mixedSegments(63.0, seed);
-	else
+	} else {
 		return std::nullopt;
-	return Take(std::move(segs), style, seed);
+	}
+	Take take(std::move(segs), style, seed);
+	if (name == "walk-dropout" && !take.walks().empty()) {
+		std::mt19937_64 rng(seed ^ 0x2545F4914F6CDD1Dull);
+		double at = take.walks()[0].start + std::uniform_real_distribution<double>(2.0, 3.5)(rng);
+		take.setBlackouts({{at, at + 0.150}});
+	}
+	return take;
 }
 
 } // namespace doppel::fake

@@ -22,6 +22,7 @@
 // Deterministic: the same segments, style and seed give the same motion.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -85,6 +86,10 @@ public:
 		double cadence = 0.0; // steps per second asked for
 	};
 	const std::vector<Gesture> &walks() const { return walks_; }
+	// Total marker dropouts the take asks for ([begin, end) seconds, for
+	// SynthOptions::blackouts).
+	const std::vector<std::array<double, 2>> &blackouts() const { return blackouts_; }
+	void setBlackouts(std::vector<std::array<double, 2>> b) { blackouts_ = std::move(b); }
 
 	static constexpr double blendSeconds = 0.8;
 
@@ -104,6 +109,7 @@ private:
 	Style style_;
 	std::vector<Placed> placed_;
 	std::vector<Gesture> walks_;
+	std::vector<std::array<double, 2>> blackouts_;
 	double duration_ = 0.0;
 	ScriptedPerformer performer_;            // the body (skeleton)
 	std::vector<ScriptedPerformer> scripts_; // per segment, its script and options
@@ -117,6 +123,8 @@ private:
 //   walk-turn: 3 s idle, 9 s walking in place at 1.5 Hz turning the pelvis
 //     30 degrees left 3 s in, 3 s idle;
 //   walk-hesitant: as walk-1.5hz with the fifth step hesitant;
+//   walk-dropout: as walk-1.5hz with a 150 ms total marker dropout 2 - 3.5 s
+//     into the walk (drawn from the seed; Take::blackouts());
 //   mixed: 3 s idle, then 60 s of idle, punches, sway, squats and stepping
 //     around in an order drawn from the seed (no walking gesture).
 // nullopt for an unknown name.

@@ -131,5 +131,13 @@ cat "$tmp/ss.err"
 # Nobody listening: the send failures are reported and the exit is non-zero.
 check_error "udp, nobody listening" 1 "datagrams failed to send" "$bin/doppel-fake" --replay "$tmp/samet.jsonl" --udp 127.0.0.1:$((port + 1))
 check "eval UDP median<=3 p95<=6" "$bin/doppel-eval" --truth "$tmp/tu.jsonl" --solved "$tmp/su.jsonl" --max-median-cm 3 --max-p95-cm 6
+# Seeded takes for the walking tests (fake/takes.hpp).
+check_error "unknown take" 2 "--take: unknown 'jog'" "$bin/doppel-fake" --take jog
+check_error "take with --seconds" 2 "--seconds: not with --take" "$bin/doppel-fake" --take walk-1hz --seconds 3
+check_error "take with --bvh" 2 "--take: not with" "$bin/doppel-fake" --take walk-1hz --bvh data/motions/cmu/16_47.bvh
+check "take walk-dropout" "$bin/doppel-fake" --take walk-dropout --seed 3 --out "$tmp/take.jsonl" --truth "$tmp/taket.jsonl"
+check "take: 12 s at 100 fps" test "$(wc -l <"$tmp/take.jsonl")" = 1200
+check "take: the 150 ms dropout" test "$(grep -c '"markers":\[\]' "$tmp/take.jsonl")" = 15
+check "take solves" "$bin/doppel-solve" --quiet --in "$tmp/take.jsonl" --out /dev/null
 cat "$tmp/out"
 exit $fail

@@ -6,6 +6,7 @@
 
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
+#include "fake/takes.hpp"
 #include "io/marker_jsonl.hpp"
 #include "io/marker_set_file.hpp"
 
@@ -100,4 +101,50 @@ TEST(MarkerSynth, NoiseDropoutsAndOcclusions)
 	}
 	ASSERT_GT(missing, 100);
 	EXPECT_GT(static_cast<double>(missingNext) / missing, 0.9);
+}
+
+// Seeded takes (fake/takes.hpp): styles stay in their documented ranges,
+// the same seed gives the same motion, and Take::walks() marks the first
+// lift-off and the last landing of the true feet.
+TEST(Takes, StylesSeedsAndGestureTimes)
+{
+	for (uint64_t seed = 1; seed <= 40; ++seed) {
+		fake::Style s = fake::drawStyle(seed);
+		EXPECT_GE(s.body.stature, 1.4);
+		EXPECT_LE(s.body.stature, 2.0);
+		EXPECT_GE(s.duty, 0.7);
+		EXPECT_LE(s.duty, 0.9);
+		EXPECT_GE(s.armSwing, 0.05);
+		EXPECT_LE(s.armSwing, 0.15);
+		EXPECT_GE(s.noiseMm, 0.5);
+		EXPECT_LE(s.noiseMm, 3.0);
+	}
+	EXPECT_NE(fake::drawStyle(1).body.stature, fake::drawStyle(2).body.stature);
+	// legend: take name, steps per second asked for
+	for (auto [name, cadence] : {std::pair{"walk-1hz", 1.0}, std::pair{"walk-2hz", 2.0}}) {
+		fake::Take a = *fake::namedTake(name, 9), b = *fake::namedTake(name, 9);
+		ASSERT_EQ(a.walks().size(), 1u);
+		const auto &g = a.walks()[0];
+		EXPECT_EQ(g.cadence, cadence);
+		EXPECT_EQ(a.posture(g.start + 0.3).joints[11], b.posture(g.start + 0.3).joints[11]);
+		auto lowest = [&](double t) {
+			model::Pose p = model::forwardKinematics(a.skeleton(), a.posture(t));
+			return std::max(p.position[model::kLFoot].y, p.position[model::kRFoot].y);
+		};
+		const double floorY = lowest(1.0);
+		EXPECT_NEAR(lowest(g.start - 0.05), floorY, 1e-3) << name;
+		EXPECT_GT(lowest(g.start + 0.1), floorY + 0.005) << name;
+		EXPECT_NEAR(lowest(g.end + 0.05), floorY, 1e-3) << name;
+		EXPECT_GT(lowest(g.end - 0.1), floorY + 0.005) << name;
+		// Steps at the cadence: the walk lasts about its step count / cadence.
+		EXPECT_GT(g.end - g.start, 4.0);
+	}
+	EXPECT_FALSE(fake::namedTake("moonwalk", 1));
+	fake::Take mixed = *fake::namedTake("mixed", 4);
+	EXPECT_TRUE(mixed.walks().empty());
+	EXPECT_GE(mixed.duration(), 63.0);
+	fake::Take drop = *fake::namedTake("walk-dropout", 4);
+	ASSERT_EQ(drop.blackouts().size(), 1u);
+	EXPECT_NEAR(drop.blackouts()[0][1] - drop.blackouts()[0][0], 0.150, 1e-12);
+	EXPECT_GT(drop.blackouts()[0][0], drop.walks()[0].start + 1.9);
 }

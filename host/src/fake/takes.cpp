@@ -73,6 +73,8 @@ Style drawStyle(uint64_t seed)
 	s.shift = u(0.005, 0.025);
 	s.rightFirst = u(0.0, 1.0) < 0.5;
 	s.noiseMm = u(0.5, 3.0);
+	// Drawn last so that the styles drawn before it stay as they were.
+	s.heelBack = u(0.12, 0.25);
 	return s;
 }
 
@@ -110,7 +112,8 @@ Take::Take(std::vector<Segment> segments, Style style, uint64_t seed)
 				}
 				if (at + length > p.segment.seconds)
 					break;
-				p.steps.push_back({at, length, lift, foot});
+				const bool back = seg.backwardAt >= 0.0 && at >= seg.backwardAt;
+				p.steps.push_back({at, length, lift, foot, back});
 				at += length;
 				foot = 1 - foot;
 			}
@@ -164,7 +167,7 @@ Posture Take::segmentPosture(const Placed &p, double t) const
 			double u = (tau - cur->start) / (style_.duty * cur->length);
 			double h = sin2(u);
 			bt.lift[cur->foot] = cur->lift * h;
-			bt.stride[cur->foot] = style_.kneeForward * h;
+			bt.stride[cur->foot] = (cur->back ? -style_.heelBack : style_.kneeForward) * h;
 			double us = (tau - cur->start) / cur->length;
 			// The pelvis dips while a foot is up (it never rises: the standing
 			// leg is already straight).
@@ -231,7 +234,8 @@ std::vector<Segment> mixedSegments(double seconds, uint64_t seed)
 
 std::vector<std::string> takeNames()
 {
-	return {"walk-1hz", "walk-1.5hz", "walk-2hz", "walk-3hz", "walk-turn", "walk-hesitant", "walk-dropout", "mixed"};
+	return {"walk-1hz", "walk-1.5hz", "walk-2hz", "walk-3hz", "walk-turn",
+		"walk-hesitant", "walk-backward", "walk-dropout", "mixed"};
 }
 
 std::optional<Take> namedTake(const std::string &name, uint64_t seed)
@@ -257,6 +261,9 @@ std::optional<Take> namedTake(const std::string &name, uint64_t seed)
 	else if (name == "walk-hesitant") {
 		segs = walk(1.5);
 		segs[1].hesitantStep = 4;
+	} else if (name == "walk-backward") {
+		segs = {{Activity::kIdle, 3.0}, {Activity::kWalkInPlace, 10.0, 1.5}, {Activity::kIdle, 3.0}};
+		segs[1].backwardAt = 4.0;
 	} else if (name == "walk-dropout") {
 		segs = walk(1.5);
 	} else if (name == "mixed") {

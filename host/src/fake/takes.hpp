@@ -41,6 +41,7 @@ struct Style {
 	double lift = 0.12;          // m, foot lift when walking in place
 	double duty = 0.75;          // fraction of a step the stepping foot is up
 	double kneeForward = 0.03;   // m, forward travel of the lifted foot at its top
+	double heelBack = 0.18;      // m, backward travel of a heel kick (walking backwards)
 	double armSwing = 0.10;      // m, fore-aft amplitude of each hand
 	double armLag = 0.05;        // strides, hand swing behind the legs
 	double cadenceJitter = 0.04; // relative standard deviation of each step's duration
@@ -53,7 +54,7 @@ struct Style {
 // A style drawn from @seed: stature 1.4 - 2.0 m, arm, leg, torso and width
 // scales 0.92 - 1.08, lift 7 - 16 cm (x stature / 1.7),
 // duty 0.70 - 0.90 (the pause between steps is at most 0.3 s at 1 step/s),
-// knee travel 0 - 6 cm, arm swing 5 - 15 cm, arm lag -0.05 - 0.15 strides,
+// knee travel 0 - 6 cm, heel kick 12 - 25 cm, arm swing 5 - 15 cm, arm lag -0.05 - 0.15 strides,
 // cadence jitter 2 - 6 %, bob 0.5 - 2 cm, either foot first, noise 0.5 - 3 mm.
 Style drawStyle(uint64_t seed);
 
@@ -65,6 +66,7 @@ struct Segment {
 	double yawAt = 0.0;     // s into the segment when the turn to yaw starts (0.6 s long)
 	double rate = 1.0;      // other activities: script seconds per second
 	double areaRadius = 0.8; // stepping around: radius of the circle, m
+	double backwardAt = -1.0; // walking: steps from this many s in kick the heels back
 	int hesitantStep = -1;  // walking: this step (0-based) is hesitant:
 	double hesitantLift = 0.35;   // ... lifts this fraction of the height
 	double hesitantStretch = 1.3; // ... and lasts this much longer
@@ -97,6 +99,7 @@ private:
 	struct Step {
 		double start, length, lift; // s, s, m
 		int foot;                   // 0 left, 1 right
+		bool back;                  // a heel kick (the gesture for walking backwards)
 	};
 	struct Placed {
 		Segment segment;
@@ -123,6 +126,8 @@ private:
 //   walk-turn: 3 s idle, 9 s walking in place at 1.5 Hz turning the pelvis
 //     30 degrees left 3 s in, 3 s idle;
 //   walk-hesitant: as walk-1.5hz with the fifth step hesitant;
+//   walk-backward: 3 s idle, 10 s walking in place at 1.5 Hz, kicking the
+//     heels back (the gesture for walking backwards) from 4 s in, 3 s idle;
 //   walk-dropout: as walk-1.5hz with a 150 ms total marker dropout 2 - 3.5 s
 //     into the walk (drawn from the seed; Take::blackouts());
 //   mixed: 3 s idle, then 60 s of idle, punches, sway, squats and stepping

@@ -179,11 +179,11 @@ WalkScores WalkDetector::score() const
 	const double armsLeft = std::min(o.handForward(rHand), o.handBackward(lHand));
 	// The start asks more than eq. 8 (see DetectorOptions): the pelvis
 	// still over the longer span, the standing foot on the floor and the
-	// lifted foot going up rather than forward.
+	// lifted foot going up rather than forwards.
 	const double startPelvis = o.startPelvisStill(startPelvisSpeed_);
 	const Vec3 &vl = velocity_[kLFootP], &vr = velocity_[kRFootP];
 	const double lDown = o.footDown(footHeight_[0]), rDown = o.footDown(footHeight_[1]);
-	const double lInPlace = o.footInPlace(std::hypot(vl.x, vl.z)), rInPlace = o.footInPlace(std::hypot(vr.x, vr.z));
+	const double lInPlace = o.footInPlace(vl.z), rInPlace = o.footInPlace(vr.z);
 	sc.fullRightUp = std::min({sc.lower[idx(S::kRightLegUp)], armsRight, startPelvis, lDown, rInPlace});
 	sc.fullLeftUp = std::min({sc.lower[idx(S::kLeftLegUp)], armsLeft, startPelvis, rDown, lInPlace});
 	if (status_.walking)
@@ -195,6 +195,21 @@ WalkScores WalkDetector::score() const
 
 void WalkDetector::enterState(double t, WalkState s)
 {
+	// Leaving an "up" state: where its lifted foot went (forwards or back).
+	if (isUp(status_.state) && upForwardCount_ > 0) {
+		upForward_[1] = upForward_[0];
+		upForward_[0] = upForwardSum_ / upForwardCount_;
+		++upStates_;
+		if (upStates_ >= 2) {
+			const double a = upForward_[0], b = upForward_[1];
+			if (a < -options_.backwardFootSpeed && b < -options_.backwardFootSpeed)
+				status_.backward = true;
+			else if (a > -options_.forwardFootSpeed && b > -options_.forwardFootSpeed)
+				status_.backward = false;
+		}
+	}
+	upForwardSum_ = 0.0;
+	upForwardCount_ = 0;
 	int advance = 0;
 	if (status_.state != WalkState::kNone)
 		advance = ((quarterOf(s) - quarterOf(status_.state)) % 4 + 4) % 4;
@@ -283,6 +298,8 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 				quarter_ = 0;
 				status_.state = WalkState::kNone;
 				cadence_ = std::clamp(o.initialCadence, o.minCadence, o.maxCadence);
+				upStates_ = 0;
+				status_.backward = false;
 				enterState(t, cand);
 				status_.genericTime = stateGenericTime(cand);
 				stillTime_ = 0.0;
@@ -317,6 +334,10 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 			stepCandidate_ = cand;
 			if (cand != WalkState::kNone && stepHeld_ + 1e-9 >= o.stepHoldSeconds)
 				to = cand;
+			if (isUp(status_.state)) {
+				upForwardSum_ += velocity_[status_.state == WalkState::kRightLegUp ? kRFootP : kLFootP].z;
+				++upForwardCount_;
+			}
 			const double lSpeed = glm::length(velocity_[kLFootP]), rSpeed = glm::length(velocity_[kRFootP]);
 			const bool still = lSpeed < o.stillSpeed && rSpeed < o.stillSpeed;
 			if (to != WalkState::kNone) {
@@ -352,6 +373,7 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 			status_.speed = 0.0;
 			status_.cadence = 0.0;
 			status_.turn = 0.0;
+			status_.backward = false;
 			startHeld_ = 0.0;
 			startCandidate_ = WalkState::kNone;
 		}
@@ -378,7 +400,7 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 		}
 		status_.genericTime = g - std::floor(g);
 		// Speed: ramps towards the cadence's speed.
-		double target = speedFor(cadence_);
+		double target = status_.backward ? -o.backwardSpeedScale * speedFor(cadence_) : speedFor(cadence_);
 		double step = o.speedRate * dt;
 		status_.speed += std::clamp(target - status_.speed, -step, step);
 		// Turn: pelvis yaw beyond the dead zone.

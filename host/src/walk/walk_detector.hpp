@@ -100,12 +100,12 @@ struct DetectorOptions {
 	// Start only (beyond eq. 8, so that the last steps of stepping around
 	// the area, a squat or a sway do not start a walk): the pelvis'
 	// horizontal speed over startPelvisSpan, the standing foot's height
-	// above its floor (footDown), the lifted foot's horizontal speed
-	// (footInPlace).
+	// above its floor (footDown), the lifted foot's forward velocity
+	// (footInPlace: travelling forwards is stepping, not walking in place).
 	Membership startPelvisStill{0.0, 0.25, 0};
 	double startPelvisSpan = 0.60;
 	Membership footDown{0.0, 0.06, 0};
-	Membership footInPlace{0.0, 1.0, 0};
+	Membership footInPlace{0.0, 1.0, -1}; // forward velocity: backwards is allowed
 	double floorLeak = 0.02;       // m/s: how fast a foot's floor estimate rises
 	double startThreshold = 0.5;   // full-body score that starts a walk
 	double startHoldSeconds = 0.05; // ... held this long
@@ -147,6 +147,14 @@ struct DetectorOptions {
 	// WalkMotion in use to keep them matched.
 	std::vector<std::array<double, 2>> speedForCadence{
 		{0.8, 0.67}, {1.0, 0.83}, {1.5, 1.25}, {2.0, 1.83}, {2.5, 2.95}, {2.8, 4.0}};
+	// Walking backwards (beyond the paper, which names it as hard): walking
+	// in place kicking the heels back. When the lifted foot's mean forward
+	// velocity over each of the last two "up" states is below
+	// -backwardFootSpeed the walk goes backwards (speed negative, scaled by
+	// backwardSpeedScale); above -forwardFootSpeed, forwards again.
+	double backwardFootSpeed = 0.12;
+	double forwardFootSpeed = 0.05;
+	double backwardSpeedScale = 0.6;
 	// Turn: the pelvis yaw (low-passed with yawTau) relative to +Z; beyond
 	// the dead zone, turn rate = turnGain * (|yaw| - deadZone), at most
 	// maxTurnRate. Positive = to the player's left (counter-clockwise seen
@@ -179,7 +187,8 @@ struct WalkStatus {
 	bool started = false;   // this update started a walk
 	bool stopped = false;   // this update ended one
 	bool coasting = false;  // walking on without recognising a state (missed step, dropout)
-	double speed = 0.0;     // m/s, forward along the avatar's heading
+	double speed = 0.0;     // m/s along the avatar's heading (negative: backwards)
+	bool backward = false;  // the gesture asks for walking backwards
 	double turn = 0.0;      // rad/s, + = left
 	double cadence = 0.0;   // steps per second (one step = one foot's lift and landing)
 	double genericTime = 0.0; // 0..1 over one stride, 0 = right foot strike
@@ -247,6 +256,12 @@ private:
 	std::vector<Transition> transitions_; // the last two strides' transitions
 	int quarter_ = 0;
 	double cadence_ = 0.0;
+	// Lifted foot's forward velocity summed over the current "up" state,
+	// and the means of the last two.
+	double upForwardSum_ = 0.0;
+	int upForwardCount_ = 0;
+	std::array<double, 2> upForward_{};
+	int upStates_ = 0;
 };
 
 } // namespace doppel::walk

@@ -382,6 +382,11 @@ WalkSample WalkMotion::sample(double genericTime, double speed, double turn) con
 {
 	WalkSample out;
 	double g = std::isfinite(genericTime) ? genericTime - std::floor(genericTime) : 0.0;
+	// Backwards: the walk at that speed played in reverse.
+	if (speed < 0.0) {
+		speed = -speed;
+		g = g > 0.0 ? 1.0 - g : 0.0;
+	}
 	out.weights = blendWeights(speed, turn);
 	// One weighted sum over the examples and the two stored frames around g
 	// (linear interpolation between frames 1/120 s apart), quaternions

@@ -137,7 +137,9 @@ public:
 
 	const std::vector<ExampleInfo> &examples() const { return info_; }
 	// Blend at generic time @genericTime (wrapped into [0, 1)) for a
-	// speed (m/s) and turn rate (rad/s, + = left).
+	// speed (m/s) and turn rate (rad/s, + = left). A negative speed walks
+	// backwards: the walk of that speed played in reverse (generic time
+	// 1 - g), so keep the generic time running forwards.
 	WalkSample sample(double genericTime, double speed, double turn) const;
 	// The speed (m/s) at which the blended stride, taken at @stepsPerSecond
 	// (2 steps per stride), covers the ground it travels: use it for

@@ -95,6 +95,7 @@ struct WalkFigures {
 	double speed = 0.0;        // mean over the gesture's last 3 s
 	double turn = 0.0;         // mean over the gesture's last 3 s
 	double cadence = 0.0;
+	int backwardFrames = 0;    // frames that asked for walking backwards
 };
 
 WalkFigures measure(const std::vector<Frame> &frames, const fake::Take::Gesture &g)
@@ -119,6 +120,7 @@ WalkFigures measure(const std::vector<Frame> &frames, const fake::Take::Gesture 
 			if (f.t >= g.end && w.stopLatency > 1e8)
 				w.stopLatency = f.t - g.end;
 		}
+		w.backwardFrames += f.status.backward;
 		if (f.t >= g.end - 3.0 && f.t < g.end) {
 			sumSpeed += f.status.speed;
 			sumTurn += f.status.turn;
@@ -174,6 +176,7 @@ TEST(WalkAcceptance, StartsStopsAndSpeedRisesWithCadence)
 			EXPECT_EQ(w.stopsInside, 0);
 			EXPECT_LE(w.stopLatency, 0.6);
 			EXPECT_NEAR(w.cadence, cadences[c], 0.15 * cadences[c]);
+			EXPECT_EQ(w.backwardFrames, 0);
 			speed[c] = w.speed;
 			worstStart = std::max(worstStart, w.startLatency);
 			worstStop = std::max(worstStop, w.stopLatency);
@@ -309,5 +312,37 @@ TEST(WalkAcceptance, HighCadenceGivesRunningSpeed)
 		EXPECT_EQ(w.stopsInside, 0);
 		EXPECT_NEAR(w.cadence, 3.0, 0.45);
 		EXPECT_GT(w.speed, 3.0); // the shipped runs are 3.0 and 4.0 m/s, the fast walk 2.0
+	}
+}
+
+// legend: walking in place at 1.5 Hz, kicking the heels back from 4 s in
+// (walk-backward); the stretch goal of walking backwards by a gesture.
+TEST(WalkAcceptance, HeelKicksWalkBackwards)
+{
+	for (uint64_t seed : seeds()) {
+		fake::Take take = *fake::namedTake("walk-backward", seed);
+		const auto &g = take.walks()[0];
+		const double kicksFrom = g.start - fake::Take::blendSeconds + 4.0;
+		auto frames = run(take, seed);
+		WalkFigures w = measure(frames, g);
+		print("backward", seed, take, w);
+		double forwardMin = 1e9, switchAt = -1.0;
+		for (const Frame &f : frames) {
+			if (f.t > g.start + 1.5 && f.t < kicksFrom)
+				forwardMin = std::min(forwardMin, f.status.speed);
+			if (switchAt < 0.0 && f.status.backward)
+				switchAt = f.t;
+		}
+		SCOPED_TRACE(testing::Message() << "seed " << seed);
+		EXPECT_EQ(w.starts, 1);
+		EXPECT_EQ(w.stopsInside, 0);
+		EXPECT_GT(forwardMin, 0.5);      // forwards before the heel kicks
+		EXPECT_GE(switchAt, kicksFrom);  // not before them
+		EXPECT_LT(switchAt, kicksFrom + 2.0); // after two heel kicks (1.33 s at 1.5 Hz) and some
+		EXPECT_LT(w.speed, -0.4);        // the last 3 s: backwards
+		if (report())
+			std::printf("backward   seed %3llu  forward >= %.2f m/s, backwards %.2f s after the first heel kick, "
+				    "then %.2f m/s\n",
+				    static_cast<unsigned long long>(seed), forwardMin, switchAt - kicksFrom, w.speed);
 	}
 }

@@ -418,3 +418,16 @@ TEST(WalkDetector, BadFramesChangeNothing)
 		s = d2.update(100.0 + i / 100.0, model::forwardKinematics(take.skeleton(), take.posture(0.5)));
 	EXPECT_FALSE(s.walking);
 }
+
+TEST(WalkMotion, BackwardsIsTheWalkInReverse)
+{
+	// legend: generic time
+	for (double g : {0.0, 0.1, 0.37, 0.5, 0.93}) {
+		walk::WalkSample back = motion().sample(g, -1.2, 0.0);
+		walk::WalkSample fwd = motion().sample(g == 0.0 ? 0.0 : 1.0 - g, 1.2, 0.0);
+		EXPECT_LT(maxJointAngle(back.posture, fwd.posture), 1e-12) << g;
+		EXPECT_EQ(back.weights, fwd.weights);
+	}
+	auto r = walk::rootMotion(0.0, -0.8, 0.0, 0.5);
+	EXPECT_NEAR(r.displacement.z, -0.4, 1e-12);
+}

@@ -124,7 +124,7 @@ Take::Take(std::vector<Segment> segments, Style style, uint64_t seed)
 			}
 		}
 		if (seg.activity == Activity::kWalkInPlace)
-			yaw = seg.yaw;
+			yaw = seg.yaw; // the other activities keep the yaw they start with
 		t += p.segment.seconds;
 		placed_.push_back(std::move(p));
 	}
@@ -136,8 +136,16 @@ Posture Take::segmentPosture(const Placed &p, double t) const
 	const size_t index = static_cast<size_t>(&p - placed_.data());
 	const Segment &seg = p.segment;
 	const double tau = t - p.begin;
-	if (seg.activity != Activity::kWalkInPlace)
-		return scripts_[index].posture(std::max(0.0, tau) * seg.rate);
+	if (seg.activity != Activity::kWalkInPlace) {
+		// Facing where the performer was left facing (a walk that turned).
+		Posture m = scripts_[index].posture(std::max(0.0, tau) * seg.rate);
+		if (p.startYaw != 0.0) {
+			Quat h = glm::angleAxis(p.startYaw, Vec3(0.0, 1.0, 0.0));
+			m.rootPosition = h * m.rootPosition;
+			m.rootRotation = quatToRotvec(h * rotvecToQuat(m.rootRotation));
+		}
+		return m;
+	}
 	BodyTargets bt;
 	bt.root = Vec3(0.0, standY_, 0.0);
 	const double restZ = 0.04;

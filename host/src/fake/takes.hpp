@@ -15,8 +15,9 @@
 // lands: Take::walks() gives those times.
 //
 // The other activities are the ScriptedPerformer scripts of the same body,
-// played at a rate drawn per segment; stepping around the area lasts whole
-// laps so the performer ends where they began. Consecutive segments are
+// played at a rate drawn per segment, facing where the previous walk left
+// the performer facing; stepping around the area lasts whole laps so the
+// performer ends where they began. Consecutive segments are
 // cross-faded over blendSeconds.
 //
 // Deterministic: the same segments, style and seed give the same motion.

@@ -338,8 +338,8 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 				upForwardSum_ += velocity_[status_.state == WalkState::kRightLegUp ? kRFootP : kLFootP].z;
 				++upForwardCount_;
 			}
-			const double lSpeed = glm::length(velocity_[kLFootP]), rSpeed = glm::length(velocity_[kRFootP]);
-			const bool still = lSpeed < o.stillSpeed && rSpeed < o.stillSpeed;
+			const bool still = glm::length(velocity_[kLFootP]) < o.stillSpeed &&
+					   glm::length(velocity_[kRFootP]) < o.stillSpeed;
 			if (to != WalkState::kNone) {
 				if (isUp(to)) // the pause before this lift: the last still run
 					pauseEstimate_ = std::max(0.7 * pauseEstimate_, std::max(stillTime_, lastStillRun_));

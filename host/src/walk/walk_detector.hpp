@@ -114,7 +114,7 @@ struct DetectorOptions {
 	double skipThreshold = 0.65;   // score that moves it on by two states (one was missed)
 	double minStateSeconds = 0.08; // wait after a transition before the next
 	// Stop rules (see the file comment).
-	double stillSpeed = 0.10;      // m/s, both feet below this = still
+	double stillSpeed = 0.10;      // m/s, both feet's speed below this = still
 	// ... for stillGain x the longest recent pause between this player's
 	// steps + stillMargin, within [stillSeconds, maxStillSeconds]. The
 	// pause estimate starts at initialPause and follows the pauses seen

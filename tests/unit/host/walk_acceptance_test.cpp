@@ -235,6 +235,7 @@ TEST(WalkAcceptance, HesitantStepDoesNotStopIt)
 		SCOPED_TRACE(testing::Message() << "seed " << seed);
 		EXPECT_EQ(w.starts, 1);
 		EXPECT_EQ(w.stopsInside, 0);
+		EXPECT_LE(w.stopLatency, 0.6);
 	}
 }
 
@@ -263,6 +264,7 @@ TEST(WalkAcceptance, TurningThePelvisTurnsTheWalk)
 		SCOPED_TRACE(testing::Message() << "seed " << seed << " sign " << sign);
 		EXPECT_EQ(w.starts, 1);
 		EXPECT_EQ(w.stopsInside, 0);
+		EXPECT_LE(w.stopLatency, 0.6);
 		EXPECT_LT(before, 0.05);
 		EXPECT_GT(w.turn * sign, 0.4); // rad/s, the last 3 s
 		EXPECT_GT(heading * sign, 1.5); // rad the avatar turned over the walk
@@ -336,6 +338,7 @@ TEST(WalkAcceptance, HeelKicksWalkBackwards)
 		SCOPED_TRACE(testing::Message() << "seed " << seed);
 		EXPECT_EQ(w.starts, 1);
 		EXPECT_EQ(w.stopsInside, 0);
+		EXPECT_LE(w.stopLatency, 0.6);
 		EXPECT_GT(forwardMin, 0.5);      // forwards before the heel kicks
 		EXPECT_GE(switchAt, kicksFrom);  // not before them
 		EXPECT_LT(switchAt, kicksFrom + 2.0); // after two heel kicks (1.33 s at 1.5 Hz) and some

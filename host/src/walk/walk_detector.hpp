@@ -3,7 +3,8 @@
 // tolerance the paper lacks (section 7).
 //
 // Input: one solved pose per frame (segment world transforms, the pose
-// solver's SolveResult::pose) at any rate from 30 to 250 Hz, in time order,
+// solver's SolveResult::pose) at a steady rate (tested at 60 - 240 Hz), in
+// time order,
 // optionally with the solver's per-segment confidence. The detector
 // differentiates the pelvis, ankle (foot segment origin) and wrist (hand
 // segment origin) positions itself and expresses the velocities in the
@@ -33,22 +34,25 @@
 // crossings, where every membership drops).
 //
 // Beyond the paper: a missed state does not stop the walk. The state may
-// skip ahead by up to two states (a step whose "down" or "up" went
-// unrecognised), and the walk ends only when
+// skip one (move on by two states when the later one scores above
+// skipThreshold: a "down" or an "up" went unrecognised), and the walk ends
+// only when
 //  - both feet have been still (speed below stillSpeed) for longer than
 //    the pauses between this player's steps (with a margin, bounded), or
 //  - no state has been recognised for missedStepPeriods of the current
 //    step period while the feet still move (a hesitant or noisy step),
-// and frames whose foot confidence is below minConfidence (a marker
-// dropout the solver is bridging) count for neither: the walk coasts at
-// its last cadence through them.
+// and frames whose foot or pelvis confidence is below minConfidence (a
+// marker dropout the solver is bridging) count for neither: the walk coasts
+// at its last cadence through them, for at most maxMissedSeconds.
 //
-// Outputs: cadence (steps per second) from the times between successive
-// "up" transitions; speed from the cadence (speedForCadence, a table of
-// how fast people walk and run at a step rate); turn rate from the pelvis
-// yaw relative to the screen direction (+Z), with a dead zone; the generic
-// time (0..1 over one stride, 0 = right foot strike) from the state and
-// the time spent in it, never running backwards.
+// Outputs: cadence (steps per second) from the state transitions of the
+// last two strides (up to up, down to down); speed from the cadence
+// (speedForCadence, matched to the walking motion's strides), negative for
+// the walking-backwards gesture (see DetectorOptions::backwardFootSpeed);
+// turn rate from the pelvis yaw relative to the screen direction (+Z),
+// with a dead zone; the generic time (0..1 over one stride, 0 = right foot
+// strike) from the state and the time spent in it, never running
+// backwards.
 //
 // Pure: no files, clocks or globals; identical input gives identical output.
 #pragma once
@@ -126,9 +130,10 @@ struct DetectorOptions {
 	double initialPause = 0.30;
 	double missedStepPeriods = 2.5; // step periods without a recognised state
 	double maxMissedSeconds = 2.5;  // ... but never longer than this
-	double minConfidence = 0.5;     // solver confidence below which a foot is not seen
-	// Velocity estimate: central difference over this span, then a
-	// first-order low-pass with this time constant.
+	double minConfidence = 0.5;     // solver confidence below which a foot, the pelvis or a hand is not seen
+	// Velocity estimate: the newest position minus the one this span
+	// before, over the time between them, then a first-order low-pass with
+	// this time constant.
 	double velocitySpan = 0.08;
 	double velocityTau = 0.04;
 	// The pelvis' horizontal speed is its travel over this span: the

@@ -227,7 +227,6 @@ WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options
 		const Cycle cyc = *best;
 		const double dur = cyc.e - cyc.b;
 		Example ex;
-		ex.frameTime = dt;
 		ex.info.name = clip.name;
 		ex.info.firstFoot = cyc.foot;
 		ex.info.cycleBegin = cyc.b;

@@ -158,7 +158,6 @@ private:
 		// the root, 1 + j joint j), so that a sample is one weighted sum.
 		std::vector<Vec3> rootPosition;
 		std::vector<std::array<model::Quat, model::kJointCount + 1>> rotation;
-		double frameTime = 0.0;
 	};
 	std::vector<double> blendWeights(double speed, double turn) const;
 

@@ -124,6 +124,35 @@ std::array<std::vector<Contact>, 2> detectFootContacts(const Skeleton &skeleton,
 	return out;
 }
 
+Posture retargetPosture(const Posture &m, const Skeleton &from, const Skeleton &to)
+{
+	// The bone that gives each segment its direction: the child's offset,
+	// the tip for leaves, none for the pelvis and chest (several children).
+	static constexpr int kBoneChild[kSegmentCount] = {
+		-1, kChest, -1, -2, kLUpperArm, kLForearm, kLHand, -2, kRUpperArm, kRForearm, kRHand, -2,
+		kLShin, kLFoot, kLToe, -2, kRShin, kRFoot, kRToe, -2};
+	const Pose pf = forwardKinematics(from, m);
+	std::array<Quat, kSegmentCount> world;
+	for (int s = 0; s < kSegmentCount; ++s) {
+		Vec3 a(0.0), b(0.0); // the bone in @to, in @from (segment frames)
+		if (kBoneChild[s] >= 0) {
+			a = to.offset[kBoneChild[s]];
+			b = from.offset[kBoneChild[s]];
+		} else if (kBoneChild[s] == -2) {
+			a = to.tip[s];
+			b = from.tip[s];
+		}
+		Quat c(1.0, 0.0, 0.0, 0.0);
+		if (glm::length(a) > 1e-9 && glm::length(b) > 1e-9)
+			c = rotationBetween(glm::normalize(a), glm::normalize(b));
+		world[s] = pf.rotation[s] * c;
+	}
+	Posture out = m;
+	for (int s = 1; s < kSegmentCount; ++s)
+		out.joints[jointOfSegment(s)] = quatToRotvec(glm::conjugate(world[segmentParent(s)]) * world[s]);
+	return out;
+}
+
 RootMotion rootMotion(double heading, double speed, double turn, double dt)
 {
 	RootMotion r;
@@ -151,8 +180,22 @@ Posture placeInWorld(const Posture &local, const Vec3 &root, double heading)
 
 WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options) : options_(options)
 {
-	legLength_ = options_.avatarLegLength > 0.0 ? options_.avatarLegLength
-						     : standingLegLength(makeSkeleton(Proportions{}));
+	{
+		Skeleton av = options_.avatar ? *options_.avatar : makeSkeleton(Proportions{});
+		const double own = standingLegLength(av);
+		const double scale = !options_.avatar && options_.avatarLegLength > 0.0 && own > 0.0
+					     ? options_.avatarLegLength / own
+					     : 1.0;
+		legLength_ = own * scale;
+		for (int k = 0; k < kSegmentCount; ++k) {
+			av.offset[k] *= scale;
+			av.tip[k] *= scale;
+		}
+		avatar_ = av;
+		avatarHips_ = {av.offset[kLThigh], av.offset[kRThigh]};
+		if (!(legLength_ > 0.1) || !std::isfinite(legLength_))
+			throw std::invalid_argument("walk: avatar: skeleton has no legs");
+	}
 	for (ExampleClip &clip : clips) {
 		if (clip.frames.size() < 2)
 			fail(clip.name, "fewer than 2 frames");
@@ -265,10 +308,15 @@ WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options
 		auto localAt = [&](double u) {
 			double t = u < 0.5 ? cyc.b + (cyc.m - cyc.b) * (u / 0.5) : cyc.m + (cyc.e - cyc.m) * ((u - 0.5) / 0.5);
 			Posture m = frameAt(t);
+			m.joints = retargetPosture(m, clip.skeleton, avatar_).joints;
 			Quat hInv = glm::conjugate(yawQuat(heading(u)));
 			Vec3 lin = cyc.p0 + (cyc.p1 - cyc.p0) * u;
 			Vec3 off = hInv * Vec3(m.rootPosition.x - lin.x, 0.0, m.rootPosition.z - lin.z);
-			m.rootPosition = Vec3(off.x, m.rootPosition.y / leg, off.z);
+			// The hip joints' mean height: the pelvis stands on them.
+			const Quat pelvis = rotvecToQuat(m.rootRotation);
+			const double hipY = m.rootPosition.y + 0.5 * ((pelvis * clip.skeleton.offset[kLThigh]).y +
+								      (pelvis * clip.skeleton.offset[kRThigh]).y);
+			m.rootPosition = Vec3(off.x * legLength_ / leg, hipY / leg, off.z * legLength_ / leg);
 			m.rootRotation = quatToRotvec(hInv * rotvecToQuat(m.rootRotation));
 			return m;
 		};
@@ -422,8 +470,10 @@ WalkSample WalkMotion::sample(double genericTime, double speed, double turn) con
 		if (e.info.running)
 			out.runWeight += w;
 	}
-	out.posture.rootPosition = Vec3(pos.x, pos.y * legLength_, pos.z);
-	out.posture.rootRotation = quatToRotvec(sum[0]); // quatToRotvec normalises
+	const Quat pelvis = glm::normalize(sum[0]);
+	const double hipDrop = 0.5 * ((pelvis * avatarHips_[0]).y + (pelvis * avatarHips_[1]).y);
+	out.posture.rootPosition = Vec3(pos.x, pos.y * legLength_ - hipDrop, pos.z);
+	out.posture.rootRotation = quatToRotvec(pelvis);
 	for (int j = 0; j < kJointCount; ++j)
 		out.posture.joints[j] = quatToRotvec(sum[1 + j]);
 	return out;

@@ -12,9 +12,11 @@
 // these two keytimes (their other events, toe-offs, come in a different
 // order), so they blend in phase.
 //
+// The examples are retargeted to the avatar's skeleton (retargetPosture).
 // Each example's speed (horizontal root travel over the cycle / its
-// duration), turn rate (heading change / duration) and cadence are
-// measured when the WalkMotion is built. Its postures are stored in the
+// duration, scaled by the avatar's leg over the clip's), turn rate
+// (heading change / duration) and cadence are measured when the WalkMotion
+// is built. Its postures are stored in the
 // example's moving heading frame: the pelvis at x = z = 0 facing +Z apart
 // from the stride's own sway and twist, the pelvis height as a fraction of
 // the clip's leg length.
@@ -36,6 +38,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -98,9 +101,12 @@ struct WalkMotionOptions {
 	double turnExampleMin = 0.25;  // rad/s: examples turning faster are turning examples
 	double turnSpeedBand = 1.0;    // m/s: turn examples fade out over this speed difference
 	double minFlightSeconds = 0.04; // both feet off the ground this long = a run
-	// Leg length (hip joint above the floor, standing) of the avatar the
-	// motion is for; the pelvis height scales with it. 0 = a 1.70 m generic
-	// adult (model::makeSkeleton({})).
+	// The avatar the motion is for: strides and the hip height scale with
+	// its leg length (thigh + shin + ankle height) and the pelvis sits on
+	// its hip joints. Its skeleton if given; else a 1.70 m generic adult
+	// (model::makeSkeleton({})) scaled to avatarLegLength if that is
+	// above 0, or as it is.
+	std::optional<model::Skeleton> avatar;
 	double avatarLegLength = 0.0;
 };
 
@@ -113,6 +119,14 @@ struct WalkSample {
 	double runWeight = 0.0;    // 0 = all walking examples .. 1 = all running
 	std::vector<double> weights; // per example, sums to 1
 };
+
+// The same motion on another skeleton: every bone of @to points where the
+// corresponding bone of @from points in @m (segment world rotations turned
+// by the fixed rotation between the two skeletons' rest bones: the CMU
+// skeletons' legs, for one, rest 20 degrees out from our straight-down
+// neutral). The root position and rotation are kept; segments with several
+// children (pelvis, chest) keep their orientation.
+model::Posture retargetPosture(const model::Posture &m, const model::Skeleton &from, const model::Skeleton &to);
 
 // The avatar's travel over one step.
 struct RootMotion {
@@ -153,9 +167,10 @@ private:
 	struct Example {
 		ExampleInfo info;
 		// Heading-frame postures evenly spaced in generic time from g = 0:
-		// the pelvis position (height as a fraction of the clip's leg
-		// length) and the root and joint rotations as quaternions (index 0
-		// the root, 1 + j joint j), so that a sample is one weighted sum.
+		// the pelvis sway scaled to the avatar and the hip joints' height
+		// as a fraction of the clip's leg length, and the root and joint
+		// rotations as quaternions (index 0 the root, 1 + j joint j), so
+		// that a sample is one weighted sum.
 		std::vector<Vec3> rootPosition;
 		std::vector<std::array<model::Quat, model::kJointCount + 1>> rotation;
 	};
@@ -168,6 +183,8 @@ private:
 	int leftTurn_ = -1, rightTurn_ = -1;
 	double minSpeed_ = 0.0, maxSpeed_ = 0.0;
 	double legLength_ = 0.0;
+	model::Skeleton avatar_;
+	std::array<Vec3, 2> avatarHips_{}; // hip joint offsets in the avatar's pelvis frame
 };
 
 } // namespace doppel::walk

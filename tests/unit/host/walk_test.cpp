@@ -431,3 +431,62 @@ TEST(WalkMotion, BackwardsIsTheWalkInReverse)
 	auto r = walk::rootMotion(0.0, -0.8, 0.0, 0.5);
 	EXPECT_NEAR(r.displacement.z, -0.4, 1e-12);
 }
+
+TEST(WalkMotion, RetargetKeepsBoneDirections)
+{
+	const walk::ExampleClip &c = clips()[0];
+	const model::Skeleton to = model::makeSkeleton({});
+	for (int i : {0, 100, 250}) {
+		const model::Posture &m = c.frames[i];
+		// Onto its own skeleton: nothing changes.
+		EXPECT_LT(maxJointAngle(walk::retargetPosture(m, c.skeleton, c.skeleton), m), 1e-9);
+		// Onto ours: each limb bone points the same way in the world.
+		model::Pose a = model::forwardKinematics(c.skeleton, m);
+		model::Pose b = model::forwardKinematics(to, walk::retargetPosture(m, c.skeleton, to));
+		// legend: bone (segment, its child)
+		for (auto [s, child] : {std::pair{model::kRThigh, model::kRShin}, std::pair{model::kRShin, model::kRFoot},
+					std::pair{model::kLThigh, model::kLShin}, std::pair{model::kLUpperArm, model::kLForearm},
+					std::pair{model::kRForearm, model::kRHand}}) {
+			Vec3 da = glm::normalize(a.position[child] - a.position[s]);
+			Vec3 db = glm::normalize(b.position[child] - b.position[s]);
+			EXPECT_GT(glm::dot(da, db), std::cos(1e-6)) << "frame " << i << " segment " << s;
+		}
+		EXPECT_EQ(b.rotation[model::kPelvis], a.rotation[model::kPelvis]);
+	}
+}
+
+TEST(WalkMotion, StanceFeetDoNotSlide)
+{
+	// Played at the player's cadence with speedForCadence, the avatar's
+	// stance toe should stay put while the avatar travels: its speed while
+	// within 1.5 cm of its lowest, as a fraction of the travel speed. The
+	// raw clips themselves give 0.04-0.28 m/s (toe roll-off and strike).
+	// legend: steps per second, largest slip fraction
+	const model::Skeleton sk = model::makeSkeleton({});
+	for (auto [cadence, bound] : {std::pair{1.0, 0.15}, std::pair{1.5, 0.15}, std::pair{2.0, 0.30},
+				      std::pair{2.5, 0.15}, std::pair{3.0, 0.15}}) {
+		// 2.0 steps/s is mostly 132_17, whose only stride is its first,
+		// accelerating from standing: the constant-speed playback slides.
+		const double speed = motion().speedForCadence(cadence), dt = 0.005;
+		double g = 0.0;
+		Vec3 root(0.0);
+		std::vector<Vec3> toe;
+		double lo = 1e9;
+		for (int i = 0; i < static_cast<int>(4.0 / cadence / dt); ++i) {
+			model::Posture w = walk::placeInWorld(motion().sample(g, speed, 0.0).posture, root, 0.0);
+			toe.push_back(model::forwardKinematics(sk, w).position[model::kRToe]);
+			lo = std::min(lo, toe.back().y);
+			root += walk::rootMotion(0.0, speed, 0.0, dt).displacement;
+			g += dt * cadence / 2.0;
+		}
+		double sum = 0.0;
+		int n = 0;
+		for (size_t i = 1; i < toe.size(); ++i)
+			if (toe[i].y < lo + 0.015) {
+				sum += std::hypot(toe[i].x - toe[i - 1].x, toe[i].z - toe[i - 1].z) / dt;
+				++n;
+			}
+		ASSERT_GT(n, 20) << cadence;
+		EXPECT_LT(sum / n / speed, bound) << cadence << " steps/s, " << speed << " m/s";
+	}
+}

@@ -69,7 +69,7 @@ struct Segment {
 	double areaRadius = 0.8; // stepping around: radius of the circle, m
 	double backwardAt = -1.0; // walking: steps from this many s in kick the heels back
 	int hesitantStep = -1;  // walking: this step (0-based) is hesitant:
-	double hesitantLift = 0.35;   // ... lifts this fraction of the height
+	double hesitantLift = 0.25;   // ... lifts this fraction of the height
 	double hesitantStretch = 1.3; // ... and lasts this much longer
 };
 

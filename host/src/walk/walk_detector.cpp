@@ -329,6 +329,13 @@ WalkStatus WalkDetector::update(double t, const Pose &pose, const std::array<dou
 					cand = s1;
 				else if (lower(s2) > o.skipThreshold)
 					cand = s2; // one state went unrecognised
+				else if (unseenTime_ > o.resyncPeriods / cadence_) {
+					// Lost the phase (a step too small to see): take up the
+					// walk again at whichever foot rises.
+					for (WalkState up : {WalkState::kRightLegUp, WalkState::kLeftLegUp})
+						if (up != status_.state && lower(up) > o.skipThreshold)
+							cand = up;
+				}
 			}
 			stepHeld_ = cand != WalkState::kNone && cand == stepCandidate_ ? stepHeld_ + dt : 0.0;
 			stepCandidate_ = cand;

@@ -35,8 +35,9 @@
 //
 // Beyond the paper: a missed state does not stop the walk. The state may
 // skip one (move on by two states when the later one scores above
-// skipThreshold: a "down" or an "up" went unrecognised), and the walk ends
-// only when
+// skipThreshold: a "down" or an "up" went unrecognised), after
+// resyncPeriods of a step with nothing recognised either foot's "up" takes
+// the walk up again (a step too small to see), and the walk ends only when
 //  - both feet have been still (speed below stillSpeed) for longer than
 //    the pauses between this player's steps (with a margin, bounded), or
 //  - no state has been recognised for missedStepPeriods of the current
@@ -128,7 +129,8 @@ struct DetectorOptions {
 	double stillSeconds = 0.25;
 	double maxStillSeconds = 0.40;
 	double initialPause = 0.30;
-	double missedStepPeriods = 2.5; // step periods without a recognised state
+	double resyncPeriods = 0.8;    // step periods unseen after which either foot's "up" is taken
+	double missedStepPeriods = 3.0; // step periods without a recognised state
 	double maxMissedSeconds = 2.5;  // ... but never longer than this
 	double minConfidence = 0.5;     // solver confidence below which a foot, the pelvis or a hand is not seen
 	// Velocity estimate: the newest position minus the one this span

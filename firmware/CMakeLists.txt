@@ -9,7 +9,7 @@ doppel_add_library(vision
           src/vision/recon.c src/vision/hungarian.c src/vision/track.c src/vision/pipeline.c
           src/vision/markerset.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS m
+  LIBS doppel::common m
   PRIVATE_LIBS PkgConfig::CJSON)
 
 doppel_add_library(sim
@@ -18,7 +18,7 @@ doppel_add_library(sim
   LIBS doppel::vision m)
 
 # Command-line tools (I/O lives here, not in the libraries).
-add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c)
+add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c tools/out_file.c tools/frame_folder.c)
 target_include_directories(doppel_tools_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(doppel_tools_common PUBLIC doppel::vision PNG::PNG m)
 doppel_warnings(doppel_tools_common)

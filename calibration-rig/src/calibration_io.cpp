@@ -1,6 +1,9 @@
 #include "doppel/calib/calibration_io.h"
 
 #include "doppel/calib/error.h"
+#include "doppel/calib_check.h"
+#include "atomic_path.hpp"
+#include "strict_json.hpp"
 
 #include <Eigen/Dense>
 #include <fstream>
@@ -49,12 +52,7 @@ void saveCalibrationJson(const SolveResult &r, const CalibrationMeta &meta, cons
 	               {"intrinsics_refined", r.intrinsicsRefined},
 	               {"outliers", r.totalOutliers},
 	               {"model", "opencv pinhole + k1,k2,p1,p2,k3; pixel centres at integers"}};
-	std::ofstream f(path);
-	if (!f)
-		throw Error(path + ": cannot open for writing");
-	f << j.dump(2) << "\n";
-	if (!f)
-		throw Error(path + ": write failed");
+	writeTextAtomically(path, j.dump(2) + "\n");
 }
 
 namespace
@@ -70,11 +68,7 @@ std::string readText(const std::string &path)
 
 json parseJson(const std::string &text, const std::string &path)
 {
-	try {
-		return json::parse(text);
-	} catch (const json::exception &e) {
-		throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-	}
+	return parseStrictJson(text, path);
 }
 
 std::vector<double> numbers(const json &j, const std::string &where, size_t n)
@@ -165,6 +159,19 @@ std::vector<CameraResult> parseCalibrationJson(const std::string &text, const st
 		                .norm();
 		if (orth > 1e-6 || c.worldToCam.R.determinant() < 0)
 			throw Error(where + ".R: not a rotation matrix (orthonormal, det +1)");
+		// The plausibility check shared with the box's reader (common/).
+		doppel_camera_params p{};
+		p.width = c.model.width;
+		p.height = c.model.height;
+		const double K[9] = {c.model.fx, 0, c.model.cx, 0, c.model.fy, c.model.cy, 0, 0, 1};
+		std::copy(K, K + 9, p.K);
+		std::copy(c.model.dist.begin(), c.model.dist.end(), p.dist);
+		std::copy(R.begin(), R.end(), p.R);
+		std::copy(t.begin(), t.end(), p.t);
+		const char *fieldName = "";
+		char why[200];
+		if (doppel_camera_check(&p, &fieldName, why, sizeof why))
+			throw Error(where + "." + fieldName + ": " + why);
 		if (cams[i].contains("rms_px") && cams[i]["rms_px"].is_number())
 			c.rms = cams[i]["rms_px"].get<double>();
 		out.push_back(c);

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "doppel/calib_check.h"
 #include "vision/json.h"
 
 static int parse_camera(const cJSON *jc, int idx, const char *name, struct camera *c, char *err,
@@ -79,6 +80,20 @@ static int parse_camera(const cJSON *jc, int idx, const char *name, struct camer
 			return json_fail(err, errlen, name, KEY("rms_px"), "expected a number >= 0");
 		c->rms_px = e->valuedouble;
 	}
+	{
+		/* The plausibility check shared with doppel-calib (common/). */
+		struct doppel_camera_params p;
+		const char *field = "";
+		char why[200];
+		p.width = c->width;
+		p.height = c->height;
+		memcpy(p.K, c->K, sizeof(p.K));
+		memcpy(p.dist, c->dist, sizeof(p.dist));
+		memcpy(p.R, c->R, sizeof(p.R));
+		memcpy(p.t, c->t, sizeof(p.t));
+		if (doppel_camera_check(&p, &field, why, sizeof(why)))
+			return json_fail(err, errlen, name, KEY(field), "%s", why);
+	}
 #undef KEY
 	return 0;
 }
@@ -86,15 +101,15 @@ static int parse_camera(const cJSON *jc, int idx, const char *name, struct camer
 int calib_json_parse(const char *text, size_t len, const char *name, struct calib *out, char *err,
 		size_t errlen)
 {
-	cJSON *root = cJSON_ParseWithLength(text, len);
+	cJSON *root;
 	const cJSON *e, *cams, *jc;
 	int rc = 0, i = 0;
 
 	if (err && errlen)
 		err[0] = '\0';
 	memset(out, 0, sizeof(*out));
-	if (!root)
-		return json_fail(err, errlen, name, "(document)", "not valid JSON");
+	if ((rc = json_parse_document(text, len, name, &root, err, errlen)))
+		return rc;
 	if (!cJSON_IsObject(root)) {
 		rc = json_fail(err, errlen, name, "(document)", "expected an object");
 		goto out;

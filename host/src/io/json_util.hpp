@@ -5,6 +5,7 @@
 #include <functional>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
+#include <cstdint>
 #include <string>
 
 #include "io/input_error.hpp"
@@ -14,10 +15,17 @@ namespace doppel::io::json_util {
 
 using nlohmann::json;
 
-// Parse JSON text; throws InputError "SOURCE: JSON: <problem>".
+// Parse JSON text; throws InputError "SOURCE: JSON: <problem>". Strict, as
+// every reader of the project's files is: a NUL byte, trailing bytes after
+// the value, a key used twice in one object and an object of more than
+// 1024 keys are errors.
 json parse(const std::string &text, const std::string &source);
 std::string readFile(const std::string &path);
 
+// Frame numbers and times of a JSON Lines file must increase from line to
+// line: a repeated or backward frame would make velocities infinite or
+// negative. Throws "WHERE: frame: ..." or "WHERE: t: ...".
+void checkFollows(int64_t frame, double t, int64_t prevFrame, double prevT, const std::string &where);
 // JSON Lines: parse one line that must hold an object; "WHERE: JSON: ..."
 // otherwise.
 json parseObjectLine(const std::string &line, const std::string &where);

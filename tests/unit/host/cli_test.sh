@@ -35,7 +35,7 @@ check_error "unknown performer" 2 "unknown 'moonwalk'" "$bin/doppel-fake" --perf
 check_error "malformed BVH" 1 "bad_frames.bvh: MOTION" "$bin/doppel-fake" --bvh tests/fixtures/host/bad_frames.bvh
 check_error "missing BVH" 1 "cannot open file" "$bin/doppel-fake" --bvh "$tmp/none.bvh"
 check_error "malformed JSONL" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-solve" --in tests/fixtures/host/bad_markers.jsonl --out "$tmp/x"
-printf '{"format":"doppel-markerset","version":1,"name":"x","clusters":[],"markers":[{"label":"a","wire_id":300}]}\n' >"$tmp/ms.json"
+printf '{"format":"doppel-markerset","version":1,"name":"x","marker_diameter_m":0.015,"clusters":[],"markers":[{"label":"a","wire_id":300}]}\n' >"$tmp/ms.json"
 check_error "malformed marker set" 1 "markers\[0\].wire_id: value 300 out of range" "$bin/doppel-solve" --markerset "$tmp/ms.json" --in tests/fixtures/host/bad_markers.jsonl
 check_error "bad listen address" 1 "--listen" "$bin/doppel-solve" --listen nowhere
 check_error "a directory as input" 1 "$tmp: is a directory" "$bin/doppel-solve" --in "$tmp" --out "$tmp/x"
@@ -52,8 +52,8 @@ tail -n +2 host/src/model/cmu_mean_body_shape.inc >"$tmp/shipped.inc"
 check "body shape matches the shipped one" sh -c "tail -n +2 '$tmp/shape.inc' | cmp - '$tmp/shipped.inc'"
 mkdir "$tmp/noskel"
 check_error "body shape, empty folder" 1 "no .bvh files" "$bin/doppel-body-shape" --dir "$tmp/noskel"
-check_error "body shape, unwritable --inc" 1 "cannot write" "$bin/doppel-body-shape" --inc "$tmp/none/x.inc"
-check_error "body shape, --inc on a full disk" 1 "/dev/full: cannot write" "$bin/doppel-body-shape" --inc /dev/full
+check_error "body shape, unwritable --inc" 1 "x.inc: cannot create file: No such file or directory" "$bin/doppel-body-shape" --inc "$tmp/none/x.inc"
+check_error "body shape, --inc on a full disk" 1 "/dev/full: write error" "$bin/doppel-body-shape" --inc /dev/full
 printf 'HIERARCHY\nROOT Hips\n{\n' >"$tmp/noskel/bad.bvh"
 check_error "body shape, malformed skeleton" 1 "bad.bvh" "$bin/doppel-body-shape" --dir "$tmp/noskel"
 
@@ -96,7 +96,7 @@ cat "$tmp/e2.txt"
 check_error "replay with noise" 2 "--noise-mm: not with --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --noise-mm 2
 check_error "replay and bvh" 2 "give one of --bvh, --performer and --replay" "$bin/doppel-fake" --replay "$tmp/m.jsonl" --bvh $clip
 printf '{"frame":0,"t":1,"markers":[]}\n{"frame":1,"t":0.5,"markers":[]}\n' >"$tmp/back.jsonl"
-check_error "replay, time backwards" 1 "back.jsonl: frame 1: t goes backwards" "$bin/doppel-fake" --replay "$tmp/back.jsonl" --out "$tmp/x"
+check_error "replay, time backwards" 1 "back.jsonl:2: t: 0.5 s is not after the previous frame's 1 s" "$bin/doppel-fake" --replay "$tmp/back.jsonl" --out "$tmp/x"
 check_error "replay, malformed" 1 "bad_markers.jsonl:2: markers" "$bin/doppel-fake" --replay tests/fixtures/host/bad_markers.jsonl
 printf '{"frame":0,"t":0,"markers":[]}\n{"frame":1,"t":100000,"markers":[]}\n' >"$tmp/gap.jsonl"
 check_error "replay, long gap" 1 "gap.jsonl: frame 1: t jumps" "$bin/doppel-fake" --replay "$tmp/gap.jsonl" --out "$tmp/x"
@@ -117,9 +117,11 @@ pid=$!
 sleep 0.3
 check "fake 16_47 over UDP" "$bin/doppel-fake" --bvh $clip --udp 127.0.0.1:$port --jitter-ms 2 --truth "$tmp/tu.jsonl"
 wait $pid || { echo "FAIL doppel-solve --listen"; fail=1; }
-# Replay over UDP of frames that share their times (ten per t): every frame
-# arrives, in order.
-awk '{ sub(/"t":[0-9.]+/, sprintf("\"t\":%.1f", int((NR - 1) / 10) / 10)); print }' "$tmp/m.jsonl" >"$tmp/samet.jsonl"
+# Replay over UDP of frames due together (ten within 0.1 ms, every 0.1 s):
+# every frame arrives, in order. Equal times are refused by the reader.
+awk '{ sub(/"t":[0-9.]+/, sprintf("\"t\":%.5f", int((NR - 1) / 10) / 10 + ((NR - 1) % 10) * 1e-5)); print }' "$tmp/m.jsonl" >"$tmp/samet.jsonl"
+printf '{"frame":0,"t":1,"markers":[]}\n{"frame":1,"t":1,"markers":[]}\n' >"$tmp/equal.jsonl"
+check_error "replay, equal times" 1 "equal.jsonl:2: t: 1 s is not after the previous frame's 1 s" "$bin/doppel-fake" --replay "$tmp/equal.jsonl" --out "$tmp/x"
 "$bin/doppel-solve" --listen 127.0.0.1:$port --idle-ms 500 --out "$tmp/ss.jsonl" 2>"$tmp/ss.err" &
 pid=$!
 sleep 0.3
@@ -140,4 +142,31 @@ check "take: 12 s at 100 fps" test "$(wc -l <"$tmp/take.jsonl")" = 1200
 check "take: the 150 ms dropout" test "$(grep -c '"markers":\[\]' "$tmp/take.jsonl")" = 15
 check "take solves" "$bin/doppel-solve" --quiet --in "$tmp/take.jsonl" --out /dev/null
 cat "$tmp/out"
+
+# Issue 16: a failing run never replaces a good output, and an output never
+# overwrites an input (weak class "a failing run destroys a good file", bad case 5).
+cp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+cp "$tmp/m.jsonl" "$tmp/in-copy.jsonl"
+printf 'garbage\n' >"$tmp/garbage.jsonl"
+check_error "solve --in X --out X" 1 "the output would overwrite the input" "$bin/doppel-solve" --in "$tmp/in-copy.jsonl" --out "$tmp/in-copy.jsonl"
+check "input intact after --in X --out X" cmp "$tmp/m.jsonl" "$tmp/in-copy.jsonl"
+check_error "solve --bvh-out X --out X" 1 "--bvh-out and --out name the same file" "$bin/doppel-solve" --in "$tmp/m.jsonl" --out "$tmp/same" --bvh-out "$tmp/same"
+check_error "solve garbage onto a good file" 1 "garbage.jsonl:1" "$bin/doppel-solve" --in "$tmp/garbage.jsonl" --out "$tmp/keep.jsonl"
+check "good output kept after garbage" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+check_error "listen, nothing arrives" 1 "no marker frames received" "$bin/doppel-solve" --quiet --listen 127.0.0.1:$((port + 2)) --idle-ms 10 --out "$tmp/keep.jsonl"
+check "good output kept after an empty listen" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+check "no temporary left behind" sh -c "! ls '$tmp' | grep -q '\.tmp-'"
+check_error "fake --out = --truth" 1 "--out and --truth name the same file" "$bin/doppel-fake" --bvh $clip --out "$tmp/keep.jsonl" --truth "$tmp/keep.jsonl"
+check_error "fake --replay X --out X" 1 "the output would overwrite the input --replay" "$bin/doppel-fake" --replay "$tmp/in-copy.jsonl" --out "$tmp/in-copy.jsonl"
+check_error "fake --box-id 1.5" 2 "--box-id: '1.5' is not an integer in" "$bin/doppel-fake" --performer idle --box-id 1.5
+check_error "fake --seed 0.5" 2 "--seed: '0.5' is not an integer" "$bin/doppel-fake" --performer idle --seed 0.5
+check "good output kept after fake refusals" cmp "$tmp/s.jsonl" "$tmp/keep.jsonl"
+check_error "eval to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-eval' --truth '$tmp/t.jsonl' --solved '$tmp/s.jsonl' >/dev/full"
+check_error "body shape to a full disk" 1 "standard output: write error" sh -c "'$bin/doppel-body-shape' >/dev/full"
+# Renumbered by +415: only one frame number of the two files is shared.
+awk '{ match($0, /"frame":[0-9]+/); n = substr($0, RSTART + 8, RLENGTH - 8) + 415; sub(/"frame":[0-9]+/, "\"frame\":" n); print }' "$tmp/s.jsonl" >"$tmp/shifted.jsonl"
+"$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/shifted.jsonl" >/dev/null 2>"$tmp/few.err"
+check "eval warns when few frames match" grep -q "warning: only 1 of 416 frames match" "$tmp/few.err"
+sed -n 3p "$tmp/s.jsonl" | cat "$tmp/s.jsonl" - >"$tmp/repeat.jsonl"
+check_error "eval, a repeated posture frame" 1 "repeat.jsonl:417: frame" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/repeat.jsonl"
 exit $fail

@@ -5,10 +5,13 @@
 // the cadence or the style.
 //
 // Tuning and held-out data: the thresholds in walk::DetectorOptions were
-// chosen on takes of seeds 1 - 8 (kTuneSeeds). These tests run on seeds
-// 101 - 112 (kHeldOutSeeds), which were not looked at while tuning; the
-// no-false-start test runs seeds 301 - 310 (its thresholds were checked on mixed takes of seeds 1 - 30). Set DOPPEL_WALK_REPORT=1
-// to print the figures of every take.
+// chosen on takes of seeds 1 - 8 (DOPPEL_WALK_SEEDS=1-8 runs them). These
+// tests run on seeds 101 - 112 (kHeldOutSeeds), which were run after the
+// tuning to report on; the one rule added after a held-out run (the resync
+// of HesitantStepDoesNotStopIt) was tuned on seeds 1 - 8 again and that
+// test's bound is stated with it. The no-false-start test runs seeds
+// 301 - 310; the start rules were checked on mixed takes of seeds 1 - 30.
+// Set DOPPEL_WALK_REPORT=1 to print the figures of every take.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -8,18 +8,19 @@
 // with the other foot's strike between them. Generic time g in [0, 1) maps
 // piecewise linearly onto each example's cycle: g = 0 right strike, g = 0.5
 // left strike, g = 1 the next right strike (a cycle that begins with the
-// left foot begins at g = 0.5 and wraps). Walks and runs share
-// these two keytimes (their other events, toe-offs, come in a different
-// order), so they blend in phase.
+// left foot begins at g = 0.5 and wraps). Walks and runs share these two
+// keytimes (their other events, toe-offs, come in a different order), so
+// they blend in phase.
 //
 // The examples are retargeted to the avatar's skeleton (retargetPosture).
 // Each example's speed (horizontal root travel over the cycle / its
 // duration, scaled by the avatar's leg over the clip's), turn rate
 // (heading change / duration) and cadence are measured when the WalkMotion
-// is built. Its postures are stored in the
-// example's moving heading frame: the pelvis at x = z = 0 facing +Z apart
-// from the stride's own sway and twist, the pelvis height as a fraction of
-// the clip's leg length.
+// is built. Its postures are stored in the example's moving heading frame:
+// the pelvis at x = z = 0 facing +Z apart from the stride's own sway and
+// twist, the hip joints' height as a fraction of the clip's leg length;
+// the small mismatch between the cycle's two ends is spread over it so the
+// loop closes.
 //
 // Blending: the straight examples (|turn| below turnExampleMin) sorted by
 // speed, linear between the two that bracket the requested speed (clamped

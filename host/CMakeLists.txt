@@ -31,9 +31,14 @@ doppel_add_library(physics
   LIBS doppel::model)
 
 doppel_add_library(fake
-  SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp
+  SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp src/fake/takes.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::io doppel::solve doppel::model)
+
+doppel_add_library(walk
+  SOURCES src/walk/walk_detector.cpp src/walk/walk_motion.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::model)
 
 foreach(app doppel_fake doppel_solve doppel_eval doppel_body_shape)
   string(REPLACE "_" "-" exe ${app})
@@ -51,6 +56,10 @@ if(TARGET bench_solve)
 endif()
 
 doppel_add_benchmark(bench_physics SOURCES bench/bench_physics.cpp LIBS doppel::physics)
+doppel_add_benchmark(bench_walk SOURCES bench/bench_walk.cpp LIBS doppel::walk doppel::fake doppel::io)
+if(TARGET bench_walk)
+  target_compile_definitions(bench_walk PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()
 
 doppel_add_fuzzer(fuzz_bvh SOURCES fuzz/fuzz_bvh.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/bvh)

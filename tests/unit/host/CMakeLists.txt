@@ -18,3 +18,6 @@ if(TARGET doppel_ragdoll)
     DOPPEL_GEN_REACTIONS="$<TARGET_FILE:doppel-gen-reactions>")
   add_dependencies(host_physics_ragdoll_test doppel-gen-reactions)
 endif()
+doppel_add_gtest(host_walk_acceptance_test SOURCES walk_acceptance_test.cpp
+  LIBS doppel::walk doppel::fake doppel::io doppel::solve LABELS host)
+doppel_add_gtest(host_walk_test SOURCES walk_test.cpp LIBS doppel::walk doppel::fake doppel::io LABELS host)

@@ -282,6 +282,8 @@ int cmdDetect(const Args &a)
 		out["images"].push_back(ji);
 	}
 	std::printf("%s\n", out.dump(1).c_str());
+	if (std::fflush(stdout) != 0 || std::ferror(stdout))
+		throw Error("detect: standard output: write error");
 	return 0;
 }
 

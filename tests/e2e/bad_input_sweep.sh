@@ -122,6 +122,14 @@ sweep "doppel-recon, 20000x20000 frames" "000000.pgm" "$fw/doppel-recon" --calib
 	--markerset "$ms" --frames "$tmp/hugeframes" --out "$tmp/keep"
 sweep "doppel-recon --out to a full disk" "standard output" sh -c "'$fw/doppel-recon' --calib '$g/booth/calibration.json' --markerset '$ms' --frames '$g/booth' --out - >/dev/full"
 
+# ---- doppel-sim-booth -----------------------------------------------------------
+# /proc refuses new folders even to root (CI runs as root, where chmod does not bind).
+sweep "doppel-sim-booth into an unwritable place" "/proc/doppel-booth" "$fw/doppel-sim-booth" --out /proc/doppel-booth --seconds 0.02
+sweep "doppel-sim-booth --out a file" "keep" "$fw/doppel-sim-booth" --out "$tmp/keep" --seconds 0.02
+long=$tmp/$(printf 'd%.0s' {1..200})/$(printf 'e%.0s' {1..200})/$(printf 'f%.0s' {1..200})
+mkdir -p "$long"
+sweep "doppel-blobs, a 600-character path" "ffffffffff.pgm" "$fw/doppel-blobs" "$long/$(printf 'f%.0s' {1..200}).pgm"
+
 # ---- doppel-blobs --------------------------------------------------------------
 for f in empty.json binary.bin huge.pgm huge.png truncated.pgm; do
 	sweep "doppel-blobs $f" "$f" "$fw/doppel-blobs" "$b/$f"
@@ -134,6 +142,7 @@ for f in empty.json binary.bin huge.pgm huge.png truncated.pgm; do
 	sweep "doppel-calib detect $f" "$f" "$calib" detect "$b/$f"
 done
 sweep "doppel-calib detect a directory" "dir" "$calib" detect "$b/dir"
+sweep "doppel-calib detect to a full disk" "standard output" sh -c "'$calib' detect '$g/booth/cam0/000000.pgm' >/dev/full"
 for f in empty.json truncated.json binary.bin deep.json huge_dims_calib.json; do
 	sweep "doppel-calib check --calibration $f" "$f" "$calib" check --calibration "$b/$f" --board "$g/board.json" \
 		--frames "$g/booth"

@@ -52,3 +52,20 @@ doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS dopp
 if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
+
+# control: the avatar control framework (tracking controllers, coordinator,
+# reactions, opponent); pure, no I/O.
+doppel_add_library(control
+  SOURCES src/control/tracking.cpp src/control/input_buffer.cpp src/control/balance.cpp
+          src/control/motion_clip.cpp src/control/reaction_db.cpp src/control/reaction_weights.cpp
+          src/control/impact.cpp src/control/opponent.cpp src/control/coordinator.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::solve doppel::model)
+# The eq. 5 scan vectorises its square roots only without errno.
+set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# control_files: the control library's I/O edge (clips, sidecars, the
+# reaction index, HITS.jsonl).
+doppel_add_library(control_files
+  SOURCES src/control/library_files.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::control doppel::io)

@@ -1,0 +1,147 @@
+// control/balance.cpp - XcoM, XEE, support polygon, balance key.
+#include "control/balance.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace doppel::control {
+
+using namespace model;
+
+namespace {
+
+double cross(const Point2 &o, const Point2 &a, const Point2 &b)
+{
+	return (a.x - o.x) * (b.z - o.z) - (a.z - o.z) * (b.x - o.x);
+}
+
+} // namespace
+
+Vec3 toHeadingFrame(double heading, const Vec3 &v)
+{
+	const double c = std::cos(heading), s = std::sin(heading);
+	// Heading h rotates +Z to (sin h, 0, cos h); the inverse rotation.
+	return Vec3(c * v.x - s * v.z, v.y, s * v.x + c * v.z);
+}
+
+double legLength(const Skeleton &skel)
+{
+	Pose p = forwardKinematics(skel, Posture{});
+	auto caps = collisionCapsules(skel, p);
+	double sole = 1e9;
+	for (int s : {kLFoot, kLToe})
+		sole = std::min({sole, caps[s].a.y - caps[s].radius, caps[s].b.y - caps[s].radius});
+	return p.position[kLThigh].y - sole;
+}
+
+double headingOf(const Quat &pelvis)
+{
+	Vec3 f = pelvis * Vec3(0.0, 0.0, 1.0);
+	if (f.x * f.x + f.z * f.z < 1e-4) { // facing straight up or down: use the left axis
+		Vec3 l = pelvis * Vec3(1.0, 0.0, 0.0);
+		return std::atan2(l.x, l.z) - M_PI / 2.0;
+	}
+	return std::atan2(f.x, f.z);
+}
+
+std::vector<Point2> convexHull(std::vector<Point2> pts)
+{
+	std::sort(pts.begin(), pts.end(),
+		  [](const Point2 &a, const Point2 &b) { return a.x < b.x || (a.x == b.x && a.z < b.z); });
+	pts.erase(std::unique(pts.begin(), pts.end(),
+			      [](const Point2 &a, const Point2 &b) { return a.x == b.x && a.z == b.z; }),
+		  pts.end());
+	if (pts.size() < 3)
+		return pts;
+	std::vector<Point2> h(2 * pts.size());
+	size_t k = 0;
+	for (size_t i = 0; i < pts.size(); ++i) { // lower hull
+		while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0.0)
+			--k;
+		h[k++] = pts[i];
+	}
+	for (size_t i = pts.size() - 1, t = k + 1; i-- > 0;) { // upper hull
+		while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0.0)
+			--k;
+		h[k++] = pts[i];
+	}
+	h.resize(k - 1);
+	return h;
+}
+
+bool insideConvex(const std::vector<Point2> &hull, Point2 p)
+{
+	if (hull.size() < 3)
+		return false;
+	for (size_t i = 0; i < hull.size(); ++i)
+		if (cross(hull[i], hull[(i + 1) % hull.size()], p) < 0.0)
+			return false;
+	return true;
+}
+
+std::vector<Point2> supportPolygon(const Skeleton &skel, const Pose &pose, double contactHeight)
+{
+	auto caps = collisionCapsules(skel, pose);
+	std::vector<Point2> pts;
+	for (const Capsule &c : caps)
+		for (const Vec3 &e : {c.a, c.b})
+			if (e.y - c.radius < contactHeight) {
+				const double r = c.radius;
+				pts.push_back({e.x + r, e.z});
+				pts.push_back({e.x - r, e.z});
+				pts.push_back({e.x, e.z + r});
+				pts.push_back({e.x, e.z - r});
+			}
+	return convexHull(std::move(pts));
+}
+
+BalanceTracker::BalanceTracker(const Skeleton &skel, double contactHeight)
+	: skel_(skel), contactHeight_(contactHeight), leg_(control::legLength(skel)),
+	  tc_(std::sqrt(leg_ / kGravity))
+{
+}
+
+const BalanceState &BalanceTracker::update(const Pose &pose, double dt)
+{
+	BalanceState &s = state_;
+	s.com = centreOfMass(skel_, pose);
+	s.comVelocity = have_ && dt > 0.0 ? (s.com - prevCom_) / dt : Vec3(0.0);
+	prevCom_ = s.com;
+	s.xcom = s.com + tc_ * s.comVelocity;
+	s.support = supportPolygon(skel_, pose, contactHeight_);
+	s.inside = insideConvex(s.support, Point2{s.xcom.x, s.xcom.z});
+	s.heading = headingOf(pose.rotation[kPelvis]);
+
+	const Vec3 ankles = 0.5 * (pose.position[kLFoot] + pose.position[kRFoot]);
+	Vec3 x = toHeadingFrame(s.heading, s.xcom - Vec3(ankles.x, 0.0, ankles.z));
+	s.magnitude = std::hypot(x.x, x.z);
+	const Vec3 headTop = pose.position[kHead] + pose.rotation[kHead] * skel_.tip[kHead];
+	const std::array<Vec3, 5> rel = {
+		pose.position[kLHand] - pose.position[kLUpperArm], pose.position[kRHand] - pose.position[kRUpperArm],
+		pose.position[kLFoot] - pose.position[kLThigh], pose.position[kRFoot] - pose.position[kRThigh],
+		headTop - pose.position[kPelvis]};
+	for (int i = 0; i < 3; ++i)
+		s.key[static_cast<size_t>(i)] = static_cast<float>(x[i]);
+	for (size_t j = 0; j < 5; ++j) {
+		Vec3 r = toHeadingFrame(s.heading, rel[j]);
+		Vec3 v = have_ && dt > 0.0 ? (r - prevRel_[j]) / dt : Vec3(0.0);
+		prevRel_[j] = r;
+		Vec3 xee = r + tc_ * v;
+		for (int i = 0; i < 3; ++i)
+			s.key[3 + 3 * j + static_cast<size_t>(i)] = static_cast<float>(xee[i]);
+	}
+	have_ = true;
+	return s;
+}
+
+float keyDistance(const BalanceKey &a, const BalanceKey &b, float wXcom, float wJ)
+{
+	float e = 0.0f;
+	for (size_t g = 0; g < 6; ++g) {
+		float dx = a[3 * g] - b[3 * g], dy = a[3 * g + 1] - b[3 * g + 1], dz = a[3 * g + 2] - b[3 * g + 2];
+		e += (g == 0 ? wXcom : wJ) * std::sqrt(dx * dx + dy * dy + dz * dz);
+	}
+	return e;
+}
+
+} // namespace doppel::control

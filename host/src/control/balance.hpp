@@ -1,0 +1,103 @@
+// control/balance.hpp - balance state of a character (Oshita 2006 section
+// 5.1-5.2, after Hof et al. 2005): the extrapolated centre of mass (XcoM,
+// eq. 4), the extrapolated end effectors (XEE), the support polygon and the
+// reaction database's index key.
+//
+// XcoM = p_CoM + sqrt(l / g) v_CoM, l = the character's leg length
+// (legLength()), g = 9.81 m/s^2. XEE applies eq. 4 to an end effector's
+// position relative to the root of its limb.
+//
+// Key layout (18 numbers, the "balance key"; the paper's 15 are XcoM + four
+// limbs, but its eq. 5 sums over "hands, feet and head", so the head is
+// included here). All in the heading frame: origin on the floor, x = the
+// character's left, y = world up, z = the character's front (the pelvis
+// +Z axis projected on the floor; its +X when the pelvis faces straight up
+// or down).
+//   [0..2]   XcoM relative to the midpoint of the ankles on the floor;
+//   [3..5]   XEE of the left wrist relative to the left shoulder;
+//   [6..8]   XEE of the right wrist relative to the right shoulder;
+//   [9..11]  XEE of the left ankle relative to the left hip;
+//   [12..14] XEE of the right ankle relative to the right hip;
+//   [15..17] XEE of the top of the head relative to the pelvis origin.
+// Velocities are finite differences between consecutive updates of a
+// BalanceTracker, so clip keys and the avatar's live keys are computed the
+// same way.
+//
+// Support polygon: the convex hull (on the floor, x-z) of the ground-contact
+// faces: every collision capsule end whose sphere reaches below
+// contactHeight adds its disc's footprint (4 points at its radius). The
+// balance is lost when the XcoM leaves the polygon (or there is none).
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "model/human_model.hpp"
+
+namespace doppel::control {
+
+using model::Vec3;
+
+constexpr int kKeySize = 18;
+using BalanceKey = std::array<float, kKeySize>;
+constexpr double kGravity = 9.81;
+
+struct Point2 {
+	double x = 0.0, z = 0.0;
+};
+
+// Hip joint height above the soles in the neutral posture (metres).
+double legLength(const model::Skeleton &skel);
+
+// Heading (yaw, radians about +Y; 0 = facing +Z) of a pelvis orientation.
+double headingOf(const model::Quat &pelvis);
+
+// World vector -> heading frame (x left, y up, z front) of a character
+// whose heading is @heading.
+Vec3 toHeadingFrame(double heading, const Vec3 &v);
+
+// Convex hull (counter-clockwise, seen from above, no repeated points) of a
+// point set; fewer than 3 distinct points give what is left.
+std::vector<Point2> convexHull(std::vector<Point2> points);
+// Point inside (or on) a convex polygon from convexHull(); false if it has
+// fewer than 3 corners.
+bool insideConvex(const std::vector<Point2> &hull, Point2 p);
+// Support polygon of a posed body (see the header comment).
+std::vector<Point2> supportPolygon(const model::Skeleton &skel, const model::Pose &pose,
+				   double contactHeight = 0.05);
+
+struct BalanceState {
+	Vec3 com{0.0}, comVelocity{0.0}, xcom{0.0}; // world
+	std::vector<Point2> support;
+	bool inside = false;
+	BalanceKey key{};
+	double heading = 0.0;
+	// |horizontal XcoM relative to the ankles' midpoint|: the "balance
+	// value" that the search keeps the largest of.
+	double magnitude = 0.0;
+};
+
+// Balance of a character over time (one update per step or clip frame).
+class BalanceTracker {
+public:
+	explicit BalanceTracker(const model::Skeleton &skel, double contactHeight = 0.05);
+	// The first update (or the first after reset) has zero velocities.
+	const BalanceState &update(const model::Pose &pose, double dt);
+	void reset() { have_ = false; }
+	const BalanceState &state() const { return state_; }
+	double legLength() const { return leg_; }
+
+private:
+	model::Skeleton skel_;
+	double contactHeight_;
+	double leg_, tc_; // leg length, sqrt(l / g)
+	bool have_ = false;
+	Vec3 prevCom_{0.0};
+	std::array<Vec3, 5> prevRel_{}; // end effectors in the heading frame
+	BalanceState state_;
+};
+
+// Eq. 5: E = w_xcom |XcoM_i - XcoM| + sum_j w_j |XEE_i,j - XEE_j|.
+float keyDistance(const BalanceKey &a, const BalanceKey &b, float wXcom = 5.0f, float wJ = 1.0f);
+
+} // namespace doppel::control

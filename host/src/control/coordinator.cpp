@@ -1,0 +1,387 @@
+// control/coordinator.cpp - the avatar controller.
+#include "control/coordinator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "model/rotvec.hpp"
+#include "solve/two_bone_ik.hpp"
+
+namespace doppel::control {
+
+using namespace model;
+
+void MotionLibrary::addReaction(ReactionClip clip)
+{
+	index.add(clip.key);
+	reactions.push_back(std::move(clip));
+}
+
+void MotionLibrary::setStandUp(MotionClip clip)
+{
+	standUpEnd = control::standUpEnd(clip);
+	standUp = std::move(clip);
+}
+
+double standUpEnd(const MotionClip &clip)
+{
+	if (clip.frames.empty())
+		return 0.0;
+	std::vector<double> h;
+	h.reserve(clip.frames.size());
+	double top = -1e9;
+	for (const Posture &m : clip.frames) {
+		h.push_back(m.rootPosition.y);
+		top = std::max(top, m.rootPosition.y);
+	}
+	size_t up = h.size() - 1;
+	while (up > 0 && h[up - 1] >= 0.92 * top)
+		--up;
+	return std::min(clip.duration(), static_cast<double>(up) * clip.frameTime + 0.5);
+}
+
+const char *phaseName(Phase p)
+{
+	switch (p) {
+	case Phase::kNone:
+		return "none";
+	case Phase::k1:
+		return "1";
+	case Phase::k2:
+		return "2";
+	case Phase::k3:
+		return "3";
+	case Phase::kTransition:
+		return "transition";
+	}
+	return "none";
+}
+
+const char *reactionTypeName(ReactionType t)
+{
+	switch (t) {
+	case ReactionType::kNone:
+		return nullptr;
+	case ReactionType::kA:
+		return "a";
+	case ReactionType::kB:
+		return "b";
+	case ReactionType::kC:
+		return "c";
+	}
+	return nullptr;
+}
+
+AvatarController::AvatarController(const Skeleton &skel, const MotionLibrary &library, ControllerOptions options)
+	: skel_(skel), lib_(library), opt_(options), dt_(1.0 / options.rate), leg_(legLength(skel)),
+	  balance_(skel, options.contactHeight)
+{
+	if (!(options.rate >= 100.0 && options.rate <= 10000.0))
+		throw std::invalid_argument("controller rate must be 100 .. 10000 Hz");
+	// Ankle above the soles in the neutral posture: leg length minus the
+	// hip-to-ankle drop.
+	{
+		Pose p = forwardKinematics(skel_, Posture{});
+		ankleHeight_ = leg_ - (p.position[kLThigh].y - p.position[kLFoot].y);
+	}
+}
+
+void AvatarController::reset(double t, const Target &input)
+{
+	status_ = AvatarStatus{};
+	r_ = Reaction{};
+	anchorYaw_ = 0.0;
+	anchorOffset_ = Vec3(0.0);
+	havePrevInput_ = false;
+	locked_ = {false, false};
+	status_.t = t;
+	status_.state.posture = input.posture;
+	status_.state.velocity = Posture{};
+	status_.pose = forwardKinematics(skel_, input.posture);
+	status_.inputPose = status_.pose;
+	balance_.reset();
+	status_.balance = balance_.update(status_.pose, dt_);
+	status_.heading = status_.balance.heading;
+	lastCapture_ = input;
+}
+
+void AvatarController::impact(const Impact &hit)
+{
+	applyImpact(status_.state, skel_, hit);
+	++status_.impacts;
+	if (r_.type == ReactionType::kNone || r_.type == ReactionType::kA) {
+		r_ = Reaction{};
+		r_.type = ReactionType::kA;
+		r_.t0 = status_.t;
+		// References for the player-recovery test: where avatar and
+		// player stood at the impact.
+		const Pose &a = status_.pose, &in = status_.inputPose;
+		avatarRef_ = 0.5 * (a.position[kLFoot] + a.position[kRFoot]);
+		inputRef_ = 0.5 * (in.position[kLFoot] + in.position[kRFoot]);
+		avatarRefHeading_ = headingOf(a.rotation[kPelvis]);
+		inputRefHeading_ = headingOf(in.rotation[kPelvis]);
+	}
+}
+
+Target AvatarController::placeInput(const Target &capture) const
+{
+	Placement p;
+	p.yaw = anchorYaw_;
+	p.to = anchorOffset_;
+	return p.apply(capture);
+}
+
+void AvatarController::reanchor(const Target &capture)
+{
+	const Posture &a = status_.state.posture;
+	const double ha = headingOf(rotvecToQuat(a.rootRotation));
+	const double hi = headingOf(rotvecToQuat(capture.posture.rootRotation));
+	anchorYaw_ = std::remainder(ha - hi, 2.0 * M_PI);
+	const Vec3 turned = rotvecRotate(yawRotvec(anchorYaw_), capture.posture.rootPosition);
+	anchorOffset_ = Vec3(a.rootPosition.x - turned.x, 0.0, a.rootPosition.z - turned.z);
+	locked_ = {false, false};
+}
+
+bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
+{
+	std::vector<Point2> hull = supportPolygon(skel_, inputPose, opt_.contactHeight);
+	for (Point2 &p : hull) {
+		Vec3 r = toHeadingFrame(inputRefHeading_, Vec3(p.x - inputRef_.x, 0.0, p.z - inputRef_.z));
+		p = Point2{r.x, r.z};
+	}
+	hull = convexHull(std::move(hull));
+	const Vec3 &x = status_.balance.xcom;
+	Vec3 r = toHeadingFrame(avatarRefHeading_, Vec3(x.x - avatarRef_.x, 0.0, x.z - avatarRef_.z));
+	return insideConvex(hull, Point2{r.x, r.z});
+}
+
+void AvatarController::startClip(int clip, double t, const BalanceState &at, double atTime)
+{
+	(void)at;
+	const ReactionClip &c = lib_.reactions[static_cast<size_t>(clip)];
+	r_.clip = clip;
+	r_.clipOffset = c.keytimes.key - atTime;
+	r_.clipStart = t;
+	r_.place = alignPostures(c.motion.skeleton, c.motion.posture(t + r_.clipOffset), skel_, status_.state.posture);
+	r_.p2 = c.keytimes.phase2 - r_.clipOffset;
+	r_.p3 = c.keytimes.phase3 - r_.clipOffset;
+	r_.end = c.keytimes.end - r_.clipOffset;
+	r_.type = c.outcome == Outcome::kFall ? ReactionType::kC : ReactionType::kB;
+	r_.searching = false;
+}
+
+void AvatarController::updateReaction(double t, const Target &capture)
+{
+	const WeightOptions &wo = opt_.weights;
+	WeightPair w;
+	Phase phase = Phase::kNone;
+	switch (r_.type) {
+	case ReactionType::kNone:
+		break;
+	case ReactionType::kA: {
+		const BalanceState &b = status_.balance;
+		if (!r_.searching && !b.inside && t - r_.t0 <= wo.aDuration && lib_.index.size() > 0) {
+			r_.searching = true;
+			r_.searchStart = status_.t;
+			r_.best = b;
+			r_.bestTime = status_.t;
+		}
+		if (r_.searching) {
+			if (b.magnitude > r_.best.magnitude) {
+				r_.best = b;
+				r_.bestTime = status_.t;
+			}
+			if (t - r_.searchStart >= opt_.searchWindow) {
+				const int found = lib_.index.nearest(r_.best.key);
+				if (found >= 0)
+					startClip(found, t, r_.best, r_.bestTime);
+				r_.searching = false;
+			}
+		}
+		if (r_.type == ReactionType::kA) {
+			if (t - r_.t0 >= wo.aDuration && !r_.searching) {
+				r_ = Reaction{};
+				break;
+			}
+			w = reactionWeights(ReactionType::kA, wo, t, r_.t0, 0.0, 0.0);
+			phase = Phase::k1;
+			break;
+		}
+		[[fallthrough]];
+	}
+	case ReactionType::kB:
+	case ReactionType::kC: {
+		if (r_.type == ReactionType::kC && opt_.playerRecovery && !r_.recovered && t < r_.p3 - wo.blend) {
+			r_.recoveryFor = playerSupportsXcom(status_.inputPose) ? r_.recoveryFor + dt_ : 0.0;
+			if (r_.recoveryFor >= opt_.recoveryHold) {
+				// The player stepped under the avatar's XcoM: recover from
+				// here, blending back to the input.
+				r_.recovered = true;
+				r_.type = ReactionType::kB;
+				r_.p3 = t + wo.blend;
+				r_.p2 = std::min(r_.p2, t);
+			}
+		}
+		if (r_.type == ReactionType::kB && !r_.reanchored && t >= r_.p3 - wo.blend) {
+			reanchor(capture);
+			r_.reanchored = true;
+		}
+		if (r_.type == ReactionType::kB && t >= r_.p3) {
+			r_ = Reaction{};
+			break;
+		}
+		if (r_.type == ReactionType::kC && t >= r_.end) {
+			if (lib_.standUp) {
+				r_.standingUp = true;
+				r_.s0 = t;
+				r_.s1 = t + lib_.standUpEnd;
+				r_.standOffset = -t;
+				r_.standPlace = alignPostures(lib_.standUp->skeleton, lib_.standUp->posture(0.0), skel_,
+							      status_.state.posture);
+				r_.type = ReactionType::kNone;
+				r_.clip = -1;
+			} else { // no stand-up clip: back to the input from where it lies
+				reanchor(capture);
+				r_ = Reaction{};
+				break;
+			}
+		} else {
+			w = reactionWeights(r_.type, wo, t, r_.clipStart, r_.p3, r_.end);
+			phase = t < r_.p2 ? Phase::k1 : t < r_.p3 ? Phase::k2 : Phase::k3;
+			break;
+		}
+		[[fallthrough]];
+	}
+	}
+	if (r_.standingUp) {
+		if (!r_.reanchored && t >= r_.s1 - wo.blend) {
+			reanchor(capture);
+			r_.reanchored = true;
+		}
+		if (t >= r_.s1) {
+			r_ = Reaction{};
+			w = WeightPair{};
+			phase = Phase::kNone;
+		} else {
+			w = transitionWeights(wo, t, r_.s0, r_.s1);
+			phase = Phase::kTransition;
+		}
+	}
+	status_.phase = phase;
+	status_.type = r_.standingUp ? ReactionType::kNone : r_.type;
+	status_.clip = r_.clip;
+	status_.standingUp = r_.standingUp;
+	status_.recoveredByPlayer = r_.recovered;
+	for (int p = 0; p < kPartCount; ++p) {
+		double wi = w.input;
+		if (p != kPartLower && (phase == Phase::k1 || phase == Phase::k2 || phase == Phase::k3))
+			wi = eq6(wi, inputSpeedSum_, wo.speedThreshold);
+		if (p == kPartLower && r_.recovered)
+			wi = 1.0;
+		status_.input[static_cast<size_t>(p)] = wi;
+		status_.system[static_cast<size_t>(p)] = (r_.clip >= 0 || r_.standingUp) ? w.reactive : 0.0;
+	}
+}
+
+void AvatarController::lockFeet(const Posture &target, const Posture &before)
+{
+	const Pose tp = forwardKinematics(skel_, target);
+	Pose &pose = status_.pose;
+	Posture &m = status_.state.posture;
+	const std::array<int, 2> thigh{kLThigh, kRThigh};
+	for (size_t side = 0; side < 2; ++side) {
+		const int th = thigh[side], sh = th + 1, ft = th + 2;
+		const Vec3 a = pose.position[ft], ta = tp.position[ft];
+		const Vec3 tv = (ta - prevTargetAnkle_[side]) / dt_;
+		const bool first = !haveTargetAnkle_;
+		prevTargetAnkle_[side] = ta;
+		const double lift = ankleHeight_ + opt_.footContactLift;
+		if (locked_[side]) {
+			if (ta.y > lift || std::hypot(ta.x - lockAt_[side].x, ta.z - lockAt_[side].z) > opt_.footReleaseDistance)
+				locked_[side] = false;
+		} else if (!first && a.y < lift && ta.y < lift && std::hypot(tv.x, tv.z) < opt_.footContactSpeed) {
+			locked_[side] = true;
+			lockAt_[side] = a;
+		}
+		if (!locked_[side])
+			continue;
+		solve::TwoBoneChain chain{skel_.offset[sh], skel_.offset[ft], Vec3(0.0, 0.0, -1.0), 2.6};
+		const Vec3 hip = pose.position[th];
+		const Vec3 pole = pose.position[sh] - 0.5 * (hip + a);
+		const solve::TwoBoneResult res = solve::solveTwoBone(chain, hip, lockAt_[side], pole);
+		if (!res.reached) {
+			locked_[side] = false;
+			continue;
+		}
+		const Quat footWorld = pose.rotation[ft];
+		const int jt = jointOfSegment(th), js = jointOfSegment(sh), jf = jointOfSegment(ft);
+		m.joints[jt] = quatToRotvec(glm::inverse(pose.rotation[kPelvis]) * res.upper);
+		m.joints[js] = quatToRotvec(glm::inverse(res.upper) * res.lower);
+		m.joints[jf] = quatToRotvec(glm::inverse(res.lower) * footWorld);
+		for (int j : {jt, js, jf})
+			status_.state.velocity.joints[j] = rotvecCompose(m.joints[j], -before.joints[j]) / dt_;
+		pose = forwardKinematics(skel_, m);
+	}
+	haveTargetAnkle_ = true;
+	status_.footLocked = locked_;
+}
+
+const AvatarStatus &AvatarController::step(const Target &capture)
+{
+	const double t = status_.t + dt_;
+	lastCapture_ = capture;
+	Target in = placeInput(capture);
+	status_.inputPose = forwardKinematics(skel_, in.posture);
+	{
+		const Pose &ip = status_.inputPose;
+		const std::array<Vec3, 3> ends{ip.position[kLHand], ip.position[kRHand], ip.position[kHead]};
+		double sum = 0.0;
+		for (size_t i = 0; i < 3; ++i) {
+			if (havePrevInput_)
+				sum += glm::length(ends[i] - prevInputEnd_[i]) / dt_;
+			prevInputEnd_[i] = ends[i];
+		}
+		inputSpeedSum_ = sum;
+		havePrevInput_ = true;
+	}
+	const double yaw0 = anchorYaw_;
+	const Vec3 off0 = anchorOffset_;
+	updateReaction(t, capture);
+	if (anchorYaw_ != yaw0 || anchorOffset_ != off0) {
+		in = placeInput(capture);
+		status_.inputPose = forwardKinematics(skel_, in.posture);
+	}
+
+	Target sys;
+	bool haveSys = false;
+	if (r_.standingUp && lib_.standUp) {
+		sys = r_.standPlace.apply(lib_.standUp->sample(t + r_.standOffset));
+		haveSys = true;
+	} else if (r_.clip >= 0) {
+		const ReactionClip &c = lib_.reactions[static_cast<size_t>(r_.clip)];
+		sys = r_.place.apply(c.motion.sample(t + r_.clipOffset));
+		haveSys = true;
+	}
+	const Posture before = status_.state.posture;
+	const Posture aIn = trackingAcceleration(status_.state, in, opt_.gains);
+	const Posture aSys = haveSys ? trackingAcceleration(status_.state, sys, opt_.gains) : Posture{};
+	integrate(status_.state, blendAccelerations(aIn, status_.input, aSys, status_.system), dt_);
+	status_.t = t;
+	status_.pose = forwardKinematics(skel_, status_.state.posture);
+
+	// The blended target, for the feet: each part's targets weighted by
+	// the controllers' shares.
+	PartWeights share{};
+	for (size_t p = 0; p < kPartCount; ++p) {
+		const double s = status_.input[p] + status_.system[p];
+		share[p] = haveSys && s > 1e-9 ? status_.system[p] / s : 0.0;
+	}
+	lockFeet(haveSys ? blendPostures(in.posture, sys.posture, share) : in.posture, before);
+
+	status_.balance = balance_.update(status_.pose, dt_);
+	status_.heading = status_.balance.heading;
+	return status_;
+}
+
+} // namespace doppel::control

@@ -1,0 +1,166 @@
+// control/coordinator.hpp - the avatar controller: the coordinator of
+// Oshita 2006 (sections 3-5) with the two tracking controllers, the
+// integrator, the foot contacts and the reactions to impacts.
+//
+// Each step (fixed dt = 1 / rate) takes the input target (the solved
+// player posture and velocity in the capture area, interpolated or held to
+// the step's time by an InputBuffer) and:
+//  1. places the input in the world (the anchor: a yaw and a floor offset,
+//     moved when the avatar comes back from a reaction somewhere else, so
+//     that the player is tracked from where the avatar stands);
+//  2. runs the reaction state machine: after an impact, type (a) weights
+//     (section 5.2: the impact is first assumed small); when the XcoM leaves
+//     the support polygon within type (a)'s phase 1, the balance state is
+//     watched for searchWindow more seconds and the one with the largest
+//     balance value is the search key (eq. 5) into the reaction database;
+//     the clip found gives type (b) (outcome recover/step) or (c) (fall),
+//     placed where the avatar stands and timed so that its key frame is
+//     the moment of that balance state. After a type (c) clip the stand-up
+//     clip is played (section 5.4), then the input is tracked again;
+//  3. player recovery (beyond the paper, section 7's future work): during
+//     phases 1-2 of a type (c) reaction, if the player's own base of
+//     support, placed under the avatar (feet relative to the pelvis on the
+//     floor, in the heading frame), contains the avatar's XcoM for
+//     recoveryHold seconds, the fall becomes a recovery: the database is
+//     searched again among the recover/step clips and the reaction goes on
+//     as type (b) from there; the input's lower body weight is raised to
+//     1 so the avatar takes the player's step;
+//  4. weights per part (Fig. 7; eq. 6 on the upper body, arms and head);
+//  5. the two controllers' accelerations, blended, integrated;
+//  6. feet in contact (near the floor and slow, in the avatar and in the
+//     blended target) are locked where they touched down, and the leg is
+//     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
+//     the leg's joint velocities follow the correction;
+//  7. the balance state (XcoM, support polygon, key) of the new pose.
+// Deterministic: the same inputs, impacts and library give the same states.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "control/balance.hpp"
+#include "control/impact.hpp"
+#include "control/reaction_db.hpp"
+#include "control/reaction_weights.hpp"
+
+namespace doppel::control {
+
+// Everything the controller plays besides the input, loaded by the app
+// (control/library_files.hpp) and borrowed by the controller.
+struct MotionLibrary {
+	std::vector<ReactionClip> reactions;
+	ReactionIndex index;
+	std::optional<MotionClip> standUp;
+	double standUpEnd = 0.0; // where the stand-up clip stands still (standUpEnd())
+	void addReaction(ReactionClip clip);
+	void setStandUp(MotionClip clip);
+};
+
+// Where a stand-up clip has stood up: 0.5 s after the pelvis reaches 92 %
+// of its highest height for good (clamped to the clip).
+double standUpEnd(const MotionClip &clip);
+
+struct ControllerOptions {
+	double rate = 100.0;       // Hz, >= 100
+	Gains gains{};
+	WeightOptions weights{};
+	double searchWindow = 0.1; // s of balance watched after it is lost
+	double contactHeight = 0.05; // m, support polygon
+	double footContactLift = 0.03; // m above the standing ankle height
+	double footContactSpeed = 0.3; // m/s, horizontal
+	double footReleaseDistance = 0.12; // m, target foot away from its lock
+	bool playerRecovery = true;
+	double recoveryHold = 0.1; // s
+};
+
+enum class Phase { kNone, k1, k2, k3, kTransition };
+const char *phaseName(Phase p);      // "none", "1", "2", "3", "transition"
+const char *reactionTypeName(ReactionType t); // nullptr for none, "a", "b", "c"
+
+struct AvatarStatus {
+	double t = 0.0;
+	CharacterState state;
+	model::Pose pose;
+	model::Pose inputPose;       // the input as placed in the world
+	PartWeights input = kAllOne; // weight of the input controller per part
+	PartWeights system = kAllZero; // weight of the system-generated motion's
+	Phase phase = Phase::kNone;
+	ReactionType type = ReactionType::kNone;
+	int clip = -1;               // reaction clip index, -1 = none
+	bool standingUp = false;
+	bool recoveredByPlayer = false; // this reaction was turned from a fall
+	BalanceState balance;
+	double heading = 0.0;
+	std::array<bool, 2> footLocked{false, false}; // left, right
+	int impacts = 0;             // impacts applied so far
+};
+
+class AvatarController {
+public:
+	// @skel: the avatar's body (the calibrated player's). @library is
+	// borrowed and must outlive the controller.
+	AvatarController(const model::Skeleton &skel, const MotionLibrary &library, ControllerOptions options = {});
+
+	// Start at time t standing in the input posture (capture frame = world).
+	void reset(double t, const Target &input);
+	double dt() const { return dt_; }
+	// Time of the next step's result: sample the input there.
+	double nextTime() const { return status_.t + dt_; }
+	// Apply an impact now (its t is not used).
+	void impact(const Impact &hit);
+	// Advance one step with the input target at nextTime().
+	const AvatarStatus &step(const Target &input);
+	const AvatarStatus &status() const { return status_; }
+	const model::Skeleton &skeleton() const { return skel_; }
+
+private:
+	struct Reaction {
+		ReactionType type = ReactionType::kNone;
+		double t0 = 0.0;          // impact
+		bool searching = false;
+		double searchStart = 0.0;
+		BalanceState best;
+		double bestTime = 0.0;
+		int clip = -1;
+		double clipOffset = 0.0;  // clip time = t + clipOffset
+		double clipStart = 0.0;   // when the clip took over
+		Placement place;
+		double p2 = 0.0, p3 = 0.0, end = 0.0; // controller times
+		bool standingUp = false;
+		double s0 = 0.0, s1 = 0.0, standOffset = 0.0;
+		Placement standPlace;
+		bool reanchored = false;
+		bool recovered = false;
+		double recoveryFor = 0.0;
+	};
+	void updateReaction(double t, const Target &inputWorld);
+	void startClip(int clip, double t, const BalanceState &at, double atTime);
+	bool playerSupportsXcom(const model::Pose &inputPose) const;
+	void reanchor(const Target &captureInput);
+	Target placeInput(const Target &capture) const;
+	void lockFeet(const Posture &target, const Posture &before);
+
+	model::Skeleton skel_;
+	const MotionLibrary &lib_;
+	ControllerOptions opt_;
+	double dt_;
+	double leg_;
+	double ankleHeight_;
+	BalanceTracker balance_;
+	AvatarStatus status_;
+	Reaction r_;
+	double anchorYaw_ = 0.0;
+	Vec3 anchorOffset_{0.0};
+	std::array<Vec3, 3> prevInputEnd_{}; // lhand, rhand, head (world)
+	bool havePrevInput_ = false;
+	double inputSpeedSum_ = 0.0;
+	std::array<bool, 2> locked_{false, false};
+	std::array<Vec3, 2> lockAt_{};
+	Target lastCapture_;
+	std::array<Vec3, 2> prevTargetAnkle_{};
+	bool haveTargetAnkle_ = false;
+	Vec3 avatarRef_{0.0}, inputRef_{0.0};
+	double avatarRefHeading_ = 0.0, inputRefHeading_ = 0.0;
+};
+
+} // namespace doppel::control

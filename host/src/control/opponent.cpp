@@ -1,0 +1,228 @@
+// control/opponent.cpp - the autonomous opponent.
+#include "control/opponent.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "control/balance.hpp"
+#include "model/rotvec.hpp"
+
+namespace doppel::control {
+
+using namespace model;
+
+namespace {
+
+// Closest points of segments p1-q1 and p2-q2 (Ericson, Real-Time Collision
+// Detection, 5.1.9); returns the squared distance.
+double closestSegments(const Vec3 &p1, const Vec3 &q1, const Vec3 &p2, const Vec3 &q2, Vec3 *c1, Vec3 *c2)
+{
+	const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
+	const double a = glm::dot(d1, d1), e = glm::dot(d2, d2), f = glm::dot(d2, r);
+	double s = 0.0, t = 0.0;
+	if (a <= 1e-12 && e <= 1e-12) {
+		s = t = 0.0;
+	} else if (a <= 1e-12) {
+		t = std::clamp(f / e, 0.0, 1.0);
+	} else {
+		const double c = glm::dot(d1, r);
+		if (e <= 1e-12) {
+			s = std::clamp(-c / a, 0.0, 1.0);
+		} else {
+			const double b = glm::dot(d1, d2), den = a * e - b * b;
+			s = den > 1e-12 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
+			t = (b * s + f) / e;
+			if (t < 0.0) {
+				t = 0.0;
+				s = std::clamp(-c / a, 0.0, 1.0);
+			} else if (t > 1.0) {
+				t = 1.0;
+				s = std::clamp((b - c) / a, 0.0, 1.0);
+			}
+		}
+	}
+	*c1 = p1 + d1 * s;
+	*c2 = p2 + d2 * t;
+	return glm::dot(*c1 - *c2, *c1 - *c2);
+}
+
+// Ping-pong through [a, b] (no jump when a guard loop wraps).
+double pingPong(double u, double a, double b)
+{
+	const double len = b - a;
+	if (len <= 0.0)
+		return a;
+	double m = std::fmod(u, 2.0 * len);
+	return a + (m <= len ? m : 2.0 * len - m);
+}
+
+double handSpeedRel(const std::vector<Pose> &poses, size_t i, int hand, double h)
+{
+	const Vec3 a = poses[i - 1].position[hand] - poses[i - 1].position[kPelvis];
+	const Vec3 b = poses[i + 1].position[hand] - poses[i + 1].position[kPelvis];
+	return glm::length(b - a) / (2.0 * h);
+}
+
+} // namespace
+
+std::vector<AttackWindow> findAttacks(const MotionClip &clip, double attackSpeed)
+{
+	std::vector<AttackWindow> out;
+	const size_t n = clip.frames.size();
+	if (n < 3)
+		return out;
+	std::vector<Pose> poses;
+	poses.reserve(n);
+	for (const Posture &m : clip.frames)
+		poses.push_back(forwardKinematics(clip.skeleton, m));
+	std::vector<double> speed(n, 0.0);
+	for (size_t i = 1; i + 1 < n; ++i)
+		speed[i] = std::max(handSpeedRel(poses, i, kLHand, clip.frameTime),
+				    handSpeedRel(poses, i, kRHand, clip.frameTime));
+	double lastPeak = -1e9;
+	for (size_t i = 2; i + 2 < n; ++i) {
+		if (speed[i] < attackSpeed || speed[i] < speed[i - 1] || speed[i] < speed[i + 1])
+			continue;
+		const double t = static_cast<double>(i) * clip.frameTime;
+		if (t - lastPeak < 0.5)
+			continue;
+		lastPeak = t;
+		AttackWindow w{std::max(0.0, t - 0.45), std::min(clip.duration(), t + 0.35)};
+		if (w.end - w.start > 0.3)
+			out.push_back(w);
+	}
+	return out;
+}
+
+Opponent::Opponent(const MotionClip &clip, const Skeleton &skel, OpponentOptions options)
+	: clip_(clip), skel_(skel), options_(options), attacks_(findAttacks(clip, options.attackSpeed)),
+	  rng_(options.seed)
+{
+	if (attacks_.empty())
+		throw std::invalid_argument("clip '" + clip.name + "' has no attack (no hand faster than " +
+					    std::to_string(options.attackSpeed) + " m/s)");
+	guard_ = AttackWindow{0.0, std::clamp(attacks_.front().start, 0.3, 1.0)};
+	floor_ = Vec3(options_.start.x, 0.0, options_.start.z);
+	yaw_ = M_PI; // facing -Z, towards the avatar's start
+	Posture first = clip_.posture(guard_.start);
+	place_.yaw = yaw_ - headingOf(rotvecToQuat(first.rootRotation));
+	place_.from = Vec3(first.rootPosition.x, 0.0, first.rootPosition.z);
+	place_.to = floor_;
+	place_.scale = legLength(skel_) / legLength(clip_.skeleton);
+	state_.posture = place_.apply(first);
+	pose_ = forwardKinematics(skel_, state_.posture);
+	modeEnd_ = 0.0;
+}
+
+void Opponent::startMode(Mode m, double t, const Pose &avatarPose)
+{
+	mode_ = m;
+	modeStart_ = t;
+	hitThisAttack_ = false;
+	attack_ = -1;
+	floor_ = Vec3(pose_.position[kPelvis].x, 0.0, pose_.position[kPelvis].z);
+	const Vec3 to = avatarPose.position[kPelvis] - floor_;
+	yaw_ = std::atan2(to.x, to.z);
+	switch (m) {
+	case Mode::kAttack:
+		attack_ = static_cast<int>(rng_() % attacks_.size());
+		clipStart_ = attacks_[static_cast<size_t>(attack_)].start;
+		modeEnd_ = t + attacks_[static_cast<size_t>(attack_)].end - clipStart_;
+		break;
+	case Mode::kWait: {
+		const uint64_t steps = 1000;
+		const double u = static_cast<double>(rng_() % (steps + 1)) / static_cast<double>(steps);
+		clipStart_ = guard_.start;
+		modeEnd_ = t + options_.pauseMin + u * (options_.pauseMax - options_.pauseMin);
+		break;
+	}
+	case Mode::kApproach:
+		clipStart_ = guard_.start;
+		modeEnd_ = t + 1e9; // until in range
+		break;
+	}
+	Posture c = clip_.posture(clipStart_);
+	place_.yaw = yaw_ - headingOf(rotvecToQuat(c.rootRotation));
+	place_.from = Vec3(c.rootPosition.x, 0.0, c.rootPosition.z);
+	place_.to = floor_;
+}
+
+std::optional<Impact> Opponent::step(double t, double dt, const Skeleton &avatarSkel, const Pose &avatarPose)
+{
+	const Vec3 toAvatar = avatarPose.position[kPelvis] - pose_.position[kPelvis];
+	const double dist = std::hypot(toAvatar.x, toAvatar.z);
+	if (t >= modeEnd_ || (mode_ == Mode::kApproach && dist <= options_.attackRange)) {
+		Mode next = mode_ == Mode::kAttack ? Mode::kWait
+			    : dist > options_.attackRange ? Mode::kApproach
+							  : Mode::kAttack;
+		if (mode_ == Mode::kApproach && dist <= options_.attackRange)
+			next = Mode::kAttack;
+		startMode(next, t, avatarPose);
+	}
+	double clipT = mode_ == Mode::kAttack ? clipStart_ + (t - modeStart_)
+					      : pingPong(t - modeStart_, guard_.start, guard_.end);
+	if (mode_ == Mode::kApproach && dist > options_.attackRange) {
+		// Glide towards the avatar, turning to face it.
+		const double stepLen = std::min(options_.walkSpeed * dt, dist - options_.attackRange);
+		place_.to += Vec3(toAvatar.x, 0.0, toAvatar.z) / dist * stepLen;
+		const double want = std::atan2(toAvatar.x, toAvatar.z);
+		double dyaw = std::remainder(want - yaw_, 2.0 * M_PI);
+		dyaw = std::clamp(dyaw, -2.0 * dt, 2.0 * dt);
+		yaw_ += dyaw;
+		place_.yaw += dyaw;
+	}
+	Target target = clip_.sample(clipT);
+	if (mode_ != Mode::kAttack) // ping-pong: the sampled velocity may run backwards
+		target.velocity = Posture{};
+	target = place_.apply(target);
+	integrate(state_, trackingAcceleration(state_, target, options_.gains), dt);
+	pose_ = forwardKinematics(skel_, state_.posture);
+
+	// Hits: a hand capsule touching an avatar capsule while moving towards it.
+	std::optional<Impact> hit;
+	const std::array<int, 2> hands{kLHand, kRHand};
+	const auto mine = collisionCapsules(skel_, pose_);
+	const auto theirs = collisionCapsules(avatarSkel, avatarPose);
+	for (size_t k = 0; k < 2; ++k) {
+		const Vec3 handPos = pose_.position[hands[k]];
+		const Vec3 v = havePrev_ ? (handPos - prevHand_[k]) / dt : Vec3(0.0);
+		prevHand_[k] = handPos;
+		if (hit || hitThisAttack_ || t - lastHit_ < options_.cooldown || mode_ != Mode::kAttack)
+			continue;
+		const Capsule &h = mine[static_cast<size_t>(hands[k])];
+		double bestPen = 0.0;
+		int seg = -1;
+		Vec3 dir(0.0);
+		for (int s = 0; s < kSegmentCount; ++s) {
+			const Capsule &c = theirs[static_cast<size_t>(s)];
+			Vec3 ch, ca;
+			const double d2 = closestSegments(h.a, h.b, c.a, c.b, &ch, &ca);
+			const double pen = h.radius + c.radius - std::sqrt(d2);
+			if (pen > bestPen) {
+				bestPen = pen;
+				seg = s;
+				dir = ca - ch;
+			}
+		}
+		if (seg < 0)
+			continue;
+		const double dl = glm::length(dir);
+		const Vec3 n = dl > 1e-6 ? dir / dl : (glm::length(v) > 0.0 ? glm::normalize(v) : Vec3(0.0, 0.0, -1.0));
+		const double vn = glm::dot(v, n);
+		if (vn < options_.minHitSpeed)
+			continue;
+		Impact imp;
+		imp.t = t;
+		imp.segment = seg;
+		imp.direction = glm::normalize(v);
+		imp.impulse = options_.effectiveMass * vn;
+		hit = imp;
+		hitThisAttack_ = true;
+		lastHit_ = t;
+	}
+	havePrev_ = true;
+	return hit;
+}
+
+} // namespace doppel::control

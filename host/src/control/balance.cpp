@@ -83,15 +83,24 @@ std::vector<Point2> supportPolygon(const Skeleton &skel, const Pose &pose, doubl
 {
 	auto caps = collisionCapsules(skel, pose);
 	std::vector<Point2> pts;
-	for (const Capsule &c : caps)
-		for (const Vec3 &e : {c.a, c.b})
-			if (e.y - c.radius < contactHeight) {
-				const double r = c.radius;
-				pts.push_back({e.x + r, e.z});
-				pts.push_back({e.x - r, e.z});
-				pts.push_back({e.x, e.z + r});
-				pts.push_back({e.x, e.z - r});
-			}
+	auto disc = [&](const Vec3 &e, double r) {
+		if (e.y - r >= contactHeight)
+			return;
+		pts.push_back({e.x + r, e.z});
+		pts.push_back({e.x - r, e.z});
+		pts.push_back({e.x, e.z + r});
+		pts.push_back({e.x, e.z - r});
+	};
+	for (int s = 0; s < kSegmentCount; ++s) {
+		const Capsule &c = caps[static_cast<size_t>(s)];
+		disc(c.a, c.radius);
+		disc(c.b, c.radius);
+		if (s == kLFoot || s == kRFoot) {
+			// The heel: the foot capsule starts at the ankle, but the sole
+			// reaches behind it by about 40 % of the ankle-to-toe length.
+			disc(c.a - 0.4 * (c.b - c.a), c.radius);
+		}
+	}
 	return convexHull(std::move(pts));
 }
 

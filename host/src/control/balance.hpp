@@ -25,7 +25,9 @@
 //
 // Support polygon: the convex hull (on the floor, x-z) of the ground-contact
 // faces: every collision capsule end whose sphere reaches below
-// contactHeight adds its disc's footprint (4 points at its radius). The
+// contactHeight adds its disc's footprint (4 points at its radius); each
+// foot also has a heel, 40 % of its ankle-to-toe length behind the ankle
+// (the foot capsule starts at the ankle joint, the sole does not). The
 // balance is lost when the XcoM leaves the polygon (or there is none).
 #pragma once
 

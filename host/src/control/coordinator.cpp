@@ -342,7 +342,10 @@ const AvatarStatus &AvatarController::step(const Target &capture)
 				sum += glm::length(ends[i] - prevInputEnd_[i]) / dt_;
 			prevInputEnd_[i] = ends[i];
 		}
-		inputSpeedSum_ = sum;
+		// Low-passed (time constant speedSmoothing): the finite
+		// differences of a solved posture carry the marker noise.
+		const double a = havePrevInput_ ? std::min(1.0, dt_ / opt_.speedSmoothing) : 1.0;
+		inputSpeedSum_ += a * (sum - inputSpeedSum_);
 		havePrevInput_ = true;
 	}
 	const double yaw0 = anchorYaw_;

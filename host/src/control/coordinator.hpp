@@ -69,6 +69,7 @@ struct ControllerOptions {
 	double footContactLift = 0.03; // m above the standing ankle height
 	double footContactSpeed = 0.3; // m/s, horizontal
 	double footReleaseDistance = 0.12; // m, target foot away from its lock
+	double speedSmoothing = 0.1; // s, low-pass of the eq. 6 speeds
 	bool playerRecovery = true;
 	double recoveryHold = 0.1; // s
 };

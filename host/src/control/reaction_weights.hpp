@@ -25,7 +25,7 @@ namespace doppel::control {
 enum class ReactionType { kNone, kA, kB, kC };
 
 struct WeightOptions {
-	double wLow = 0.15;      // input weight right after an impact
+	double wLow = 0.1;       // input weight right after an impact
 	double aDuration = 0.8;  // s, type (a) phase 1
 	double blend = 0.3;      // s, linear changes before a keytime
 	double speedThreshold = 1.5; // v of eq. 6, m/s

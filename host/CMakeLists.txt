@@ -69,3 +69,7 @@ doppel_add_library(control_files
   SOURCES src/control/library_files.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::control doppel::io)
+add_executable(doppel-host apps/doppel_host.cpp)
+target_link_libraries(doppel-host PRIVATE doppel::control_files doppel::control doppel::fake doppel::io doppel::solve doppel::model)
+target_compile_definitions(doppel-host PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+doppel_warnings(doppel-host)

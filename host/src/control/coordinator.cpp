@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 #include "model/rotvec.hpp"
 #include "solve/two_bone_ik.hpp"
@@ -20,25 +21,31 @@ void MotionLibrary::addReaction(ReactionClip clip)
 
 void MotionLibrary::setStandUp(MotionClip clip)
 {
-	standUpEnd = control::standUpEnd(clip);
+	std::tie(standUpStart, standUpEnd) = standUpSpan(clip);
 	standUp = std::move(clip);
 }
 
-double standUpEnd(const MotionClip &clip)
+std::pair<double, double> standUpSpan(const MotionClip &clip)
 {
 	if (clip.frames.empty())
-		return 0.0;
+		return {0.0, 0.0};
 	std::vector<double> h;
 	h.reserve(clip.frames.size());
-	double top = -1e9;
+	double top = -1e9, low = 1e9;
 	for (const Posture &m : clip.frames) {
 		h.push_back(m.rootPosition.y);
 		top = std::max(top, m.rootPosition.y);
+		low = std::min(low, m.rootPosition.y);
 	}
 	size_t up = h.size() - 1;
 	while (up > 0 && h[up - 1] >= 0.92 * top)
 		--up;
-	return std::min(clip.duration(), static_cast<double>(up) * clip.frameTime + 0.5);
+	size_t rise = 0;
+	while (rise < up && h[rise] < low + 0.1 * (top - low))
+		++rise;
+	const double ft = clip.frameTime;
+	return {std::max(0.0, static_cast<double>(rise) * ft - 1.0),
+		std::min(clip.duration(), static_cast<double>(up) * ft + 0.5)};
 }
 
 const char *phaseName(Phase p)
@@ -235,10 +242,10 @@ void AvatarController::updateReaction(double t, const Target &capture)
 			if (lib_.standUp) {
 				r_.standingUp = true;
 				r_.s0 = t;
-				r_.s1 = t + lib_.standUpEnd;
-				r_.standOffset = -t;
-				r_.standPlace = alignPostures(lib_.standUp->skeleton, lib_.standUp->posture(0.0), skel_,
-							      status_.state.posture);
+				r_.s1 = t + lib_.standUpEnd - lib_.standUpStart;
+				r_.standOffset = lib_.standUpStart - t;
+				r_.standPlace = alignPostures(lib_.standUp->skeleton, lib_.standUp->posture(lib_.standUpStart),
+							      skel_, status_.state.posture);
 				r_.type = ReactionType::kNone;
 				r_.clip = -1;
 			} else { // no stand-up clip: back to the input from where it lies
@@ -300,9 +307,13 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 		if (locked_[side]) {
 			if (ta.y > lift || std::hypot(ta.x - lockAt_[side].x, ta.z - lockAt_[side].z) > opt_.footReleaseDistance)
 				locked_[side] = false;
-		} else if (!first && a.y < lift && ta.y < lift && std::hypot(tv.x, tv.z) < opt_.footContactSpeed) {
+		} else if (!first && a.y < lift && ta.y < lift && std::hypot(tv.x, tv.z) < opt_.footContactSpeed &&
+			   glm::length(a - ta) < opt_.footLockReach) {
+			// Lock where the target foot stands, so that the leg ends up
+			// on the input's joint angles, not on wherever the avatar's
+			// foot happened to touch down.
 			locked_[side] = true;
-			lockAt_[side] = a;
+			lockAt_[side] = ta;
 		}
 		if (!locked_[side])
 			continue;

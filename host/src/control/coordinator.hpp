@@ -28,7 +28,8 @@
 //  4. weights per part (Fig. 7; eq. 6 on the upper body, arms and head);
 //  5. the two controllers' accelerations, blended, integrated;
 //  6. feet in contact (near the floor and slow, in the avatar and in the
-//     blended target) are locked where they touched down, and the leg is
+//     blended target, and within footLockReach of each other) are locked
+//     where the target foot stands, and the leg is
 //     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
 //     the leg's joint velocities follow the correction;
 //  7. the balance state (XcoM, support polygon, key) of the new pose.
@@ -51,14 +52,17 @@ struct MotionLibrary {
 	std::vector<ReactionClip> reactions;
 	ReactionIndex index;
 	std::optional<MotionClip> standUp;
-	double standUpEnd = 0.0; // where the stand-up clip stands still (standUpEnd())
+	double standUpStart = 0.0; // where the stand-up clip starts rising (standUpSpan())
+	double standUpEnd = 0.0;   // where it stands still
 	void addReaction(ReactionClip clip);
 	void setStandUp(MotionClip clip);
 };
 
-// Where a stand-up clip has stood up: 0.5 s after the pelvis reaches 92 %
-// of its highest height for good (clamped to the clip).
-double standUpEnd(const MotionClip &clip);
+// The part of a stand-up clip that is played: from 1 s before the pelvis
+// first rises 10 % of the way from its lowest to its highest height (a
+// clip may lie still for seconds first) to 0.5 s after it reaches 92 % of
+// its highest height for good (clamped to the clip).
+std::pair<double, double> standUpSpan(const MotionClip &clip);
 
 struct ControllerOptions {
 	double rate = 100.0;       // Hz, >= 100
@@ -69,6 +73,7 @@ struct ControllerOptions {
 	double footContactLift = 0.03; // m above the standing ankle height
 	double footContactSpeed = 0.3; // m/s, horizontal
 	double footReleaseDistance = 0.12; // m, target foot away from its lock
+	double footLockReach = 0.015; // m, avatar foot to target foot for a lock
 	double speedSmoothing = 0.1; // s, low-pass of the eq. 6 speeds
 	bool playerRecovery = true;
 	double recoveryHold = 0.1; // s

@@ -96,19 +96,19 @@ ReactionClip loadReactionClip(const std::string &bvhPath)
 	const json j = ju::parse(ju::readFile(side), side);
 	if (!j.is_object())
 		ju::fail(side, "JSON", "expected an object");
-	if (ju::string(ju::member(j, "format", side, "format"), side, "format") != "doppel-reaction")
+	if (ju::string(ju::member(j, "format", side, ""), side, "format") != "doppel-reaction")
 		ju::fail(side, "format", "expected \"doppel-reaction\"");
-	if (ju::number(ju::member(j, "version", side, "version"), side, "version", 1, 1) != 1)
+	if (ju::number(ju::member(j, "version", side, ""), side, "version", 1, 1) != 1)
 		ju::fail(side, "version", "expected 1");
-	const json &imp = ju::member(j, "impact", side, "impact");
+	const json &imp = ju::member(j, "impact", side, "");
 	const double dur = rc.motion.duration();
-	const double t = ju::number(ju::member(imp, "t", side, "impact.t"), side, "impact.t", 0.0, dur);
-	const std::string seg = ju::string(ju::member(imp, "segment", side, "impact.segment"), side, "impact.segment");
+	const double t = ju::number(ju::member(imp, "t", side, "impact"), side, "impact.t", 0.0, dur);
+	const std::string seg = ju::string(ju::member(imp, "segment", side, "impact"), side, "impact.segment");
 	if (!model::segmentFromName(seg))
 		ju::fail(side, "impact.segment", "'" + seg + "' is not a segment name");
-	ju::vec3(ju::member(imp, "direction", side, "impact.direction"), side, "impact.direction", 1e3);
-	ju::number(ju::member(imp, "impulse", side, "impact.impulse"), side, "impact.impulse", 0.0, 1e4);
-	const std::string out = ju::string(ju::member(j, "outcome", side, "outcome"), side, "outcome");
+	ju::vec3(ju::member(imp, "direction", side, "impact"), side, "impact.direction", 1e3);
+	ju::number(ju::member(imp, "impulse", side, "impact"), side, "impact.impulse", 0.0, 1e4);
+	const std::string out = ju::string(ju::member(j, "outcome", side, ""), side, "outcome");
 	auto o = outcomeFromName(out);
 	if (!o)
 		ju::fail(side, "outcome", "'" + out + "' is not recover, step or fall");
@@ -151,11 +151,11 @@ void loadReactionIndex(const std::string &indexPath, MotionLibrary &lib)
 	io::openInputFile(indexPath);
 	const json j = ju::parse(ju::readFile(indexPath), indexPath);
 	const std::string &src = indexPath;
-	if (!j.is_object() || ju::string(ju::member(j, "format", src, "format"), src, "format") != "doppel-reaction-db")
+	if (!j.is_object() || ju::string(ju::member(j, "format", src, ""), src, "format") != "doppel-reaction-db")
 		ju::fail(src, "format", "expected \"doppel-reaction-db\"");
-	if (ju::number(ju::member(j, "version", src, "version"), src, "version", 1, 1) != 1)
+	if (ju::number(ju::member(j, "version", src, ""), src, "version", 1, 1) != 1)
 		ju::fail(src, "version", "expected 1");
-	const json &clips = ju::member(j, "clips", src, "clips");
+	const json &clips = ju::member(j, "clips", src, "");
 	if (!clips.is_array())
 		ju::fail(src, "clips", "expected an array");
 	if (clips.size() > 100000)
@@ -166,18 +166,18 @@ void loadReactionIndex(const std::string &indexPath, MotionLibrary &lib)
 		const json &c = clips[i];
 		if (!c.is_object())
 			ju::fail(src, f, "expected an object");
-		const std::string file = ju::string(ju::member(c, "file", src, f + ".file"), src, f + ".file");
+		const std::string file = ju::string(ju::member(c, "file", src, f), src, f + ".file");
 		ReactionClip rc;
 		rc.motion = loadModelClip(file.size() && file[0] == '/' ? file : dir + "/" + file);
-		const std::string out = ju::string(ju::member(c, "outcome", src, f + ".outcome"), src, f + ".outcome");
+		const std::string out = ju::string(ju::member(c, "outcome", src, f), src, f + ".outcome");
 		auto o = outcomeFromName(out);
 		if (!o)
 			ju::fail(src, f + ".outcome", "'" + out + "' is not recover, step or fall");
 		rc.outcome = *o;
 		rc.keytimes.end = rc.motion.duration();
-		readKeytimes(ju::member(c, "keytimes", src, f + ".keytimes"), src, f + ".keytimes", rc.keytimes,
+		readKeytimes(ju::member(c, "keytimes", src, f), src, f + ".keytimes", rc.keytimes,
 			     rc.motion.duration());
-		const json &key = ju::member(c, "key", src, f + ".key");
+		const json &key = ju::member(c, "key", src, f);
 		if (!key.is_array() || key.size() != kKeySize)
 			ju::fail(src, f + ".key", "expected " + std::to_string(kKeySize) + " numbers");
 		for (size_t d = 0; d < kKeySize; ++d)
@@ -196,17 +196,17 @@ std::vector<Impact> loadHits(const std::string &path)
 			if (it.key() != "t" && it.key() != "segment" && it.key() != "direction" && it.key() != "impulse")
 				ju::fail(where, it.key(), "unknown key (expected t, segment, direction, impulse)");
 		Impact h;
-		h.t = ju::number(ju::member(j, "t", where, "t"), where, "t", 0.0, 1e6);
-		const std::string seg = ju::string(ju::member(j, "segment", where, "segment"), where, "segment");
+		h.t = ju::number(ju::member(j, "t", where, ""), where, "t", 0.0, 1e6);
+		const std::string seg = ju::string(ju::member(j, "segment", where, ""), where, "segment");
 		auto s = model::segmentFromName(seg);
 		if (!s)
 			ju::fail(where, "segment", "'" + seg + "' is not a segment name (pelvis, abdomen, chest, head, ...)");
 		h.segment = *s;
-		h.direction = ju::vec3(ju::member(j, "direction", where, "direction"), where, "direction", 1e3);
+		h.direction = ju::vec3(ju::member(j, "direction", where, ""), where, "direction", 1e3);
 		if (!(glm::length(h.direction) > 1e-9))
 			ju::fail(where, "direction", "must not be zero");
 		h.direction = glm::normalize(h.direction);
-		h.impulse = ju::number(ju::member(j, "impulse", where, "impulse"), where, "impulse", 1e-9, 1000.0);
+		h.impulse = ju::number(ju::member(j, "impulse", where, ""), where, "impulse", 1e-9, 1000.0);
 		if (!hits.empty() && h.t < hits.back().t)
 			ju::fail(where, "t", "goes back in time (hits must be in time order)");
 		if (hits.size() >= 1000000)

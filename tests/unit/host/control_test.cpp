@@ -1,0 +1,521 @@
+// Tests of the avatar control library (host/src/control): the tracking
+// controllers' step response, the integrator's rate independence, the
+// balance state, the reaction database search, the Fig. 7 weights and the
+// coordinator's reaction sequence. Reaction clips here are test fixtures
+// made from CMU clips (data/motions/cmu), not the product's database.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <tuple>
+#include <random>
+
+#include "control/balance.hpp"
+#include "control/coordinator.hpp"
+#include "control/input_buffer.hpp"
+#include "control/library_files.hpp"
+#include "control/opponent.hpp"
+#include "control/reaction_db.hpp"
+#include "control/reaction_weights.hpp"
+#include "control/tracking.hpp"
+#include "fake/scripted_performer.hpp"
+#include "io/input_error.hpp"
+#include "model/rotvec.hpp"
+
+#ifndef DOPPEL_DATA_DIR
+#define DOPPEL_DATA_DIR "data"
+#endif
+
+using namespace doppel;
+using namespace doppel::control;
+using model::Posture;
+using model::Vec3;
+
+namespace {
+
+std::string data(const std::string &rel) { return std::string(DOPPEL_DATA_DIR) + "/" + rel; }
+
+const MotionClip &cmuClip(const std::string &name)
+{
+	static std::map<std::string, MotionClip> cache;
+	auto it = cache.find(name);
+	if (it == cache.end())
+		it = cache.emplace(name, loadMappedClip(data("motions/cmu/" + name + ".bvh"), data("jointmaps/cmu.json")))
+			     .first;
+	return it->second;
+}
+
+double maxJointError(const Posture &a, const Posture &b)
+{
+	double e = 0.0;
+	for (int j = 0; j < model::kJointCount; ++j)
+		e = std::max(e, model::rotvecAngle(model::rotvecCompose(a.joints[j], -b.joints[j])));
+	return e;
+}
+
+} // namespace
+
+// Eq. 2 on one joint: a 0.5 rad step. Figures of the 100 Hz integrator
+// (continuous time: 56 / 130 / 220 ms).
+TEST(ControlTracking, StepResponse)
+{
+	CharacterState s;
+	Target t;
+	t.posture.joints[model::jointOfSegment(model::kLForearm)] = Vec3(0.0, 0.0, 0.5);
+	Gains g;
+	double t50 = -1, t90 = -1, t99 = -1, peak = 0.0;
+	const double dt = 0.01;
+	for (int i = 1; i <= 100; ++i) {
+		integrate(s, trackingAcceleration(s, t, g), dt);
+		const double q = s.posture.joints[model::jointOfSegment(model::kLForearm)].z / 0.5;
+		peak = std::max(peak, q);
+		if (t50 < 0 && q >= 0.5)
+			t50 = i * dt;
+		if (t90 < 0 && q >= 0.9)
+			t90 = i * dt;
+		if (t99 < 0 && q >= 0.99)
+			t99 = i * dt;
+	}
+	RecordProperty("t50_ms", std::to_string(t50 * 1e3));
+	RecordProperty("t90_ms", std::to_string(t90 * 1e3));
+	RecordProperty("t99_ms", std::to_string(t99 * 1e3));
+	std::printf("step response at 100 Hz: 50 %% %.0f ms, 90 %% %.0f ms, 99 %% %.0f ms, overshoot %.2f %%\n",
+		    t50 * 1e3, t90 * 1e3, t99 * 1e3, (peak - 1.0) * 100.0);
+	// Semi-implicit Euler at 100 Hz lags the continuous response a little
+	// (measured: 50, 140, 260 ms).
+	EXPECT_NEAR(t50, 0.05, 0.011);
+	EXPECT_NEAR(t90, 0.14, 0.011);
+	EXPECT_NEAR(t99, 0.26, 0.011);
+	EXPECT_LT(peak, 1.02); // critically damped: (almost) no overshoot
+}
+
+// A target turning at constant rate is followed without lag (eq. 2 feeds
+// the target velocity forward), the root position likewise (eq. 3).
+TEST(ControlTracking, RampWithoutLag)
+{
+	CharacterState s;
+	Gains g;
+	const double w = 1.0, dt = 0.01;
+	for (int i = 1; i <= 200; ++i) {
+		Target t;
+		t.posture.joints[3] = Vec3(0.0, w * i * dt, 0.0);
+		t.velocity.joints[3] = Vec3(0.0, w, 0.0);
+		t.posture.rootPosition = Vec3(0.5 * i * dt, 1.0, 0.0);
+		t.velocity.rootPosition = Vec3(0.5, 0.0, 0.0);
+		integrate(s, trackingAcceleration(s, t, g), dt);
+	}
+	EXPECT_NEAR(s.posture.joints[3].y, 2.0, 0.01);
+	EXPECT_NEAR(s.posture.rootPosition.x, 1.0, 0.005);
+}
+
+// Per-part blending: a zero weight leaves the part's joints to drift; the
+// root follows the lower body's weight.
+TEST(ControlTracking, BlendByPart)
+{
+	Posture in, sys;
+	for (int j = 0; j < model::kJointCount; ++j) {
+		in.joints[j] = Vec3(1.0, 0.0, 0.0);
+		sys.joints[j] = Vec3(0.0, 1.0, 0.0);
+	}
+	in.rootPosition = Vec3(1.0);
+	PartWeights wi{1.0, 0.0, 0.5, 0.0, 0.0}, ws{0.0, 1.0, 0.5, 0.0, 0.0};
+	Posture a = blendAccelerations(in, wi, sys, ws);
+	EXPECT_EQ(a.rootPosition, Vec3(1.0));
+	EXPECT_EQ(a.joints[model::jointOfSegment(model::kLThigh)], Vec3(1.0, 0.0, 0.0));
+	EXPECT_EQ(a.joints[model::jointOfSegment(model::kChest)], Vec3(0.0, 1.0, 0.0));
+	EXPECT_EQ(a.joints[model::jointOfSegment(model::kLHand)], Vec3(0.5, 0.5, 0.0));
+	EXPECT_EQ(a.joints[model::jointOfSegment(model::kRHand)], Vec3(0.0));
+	EXPECT_EQ(a.joints[model::jointOfSegment(model::kHead)], Vec3(0.0));
+}
+
+// Input frames: interpolated between frames, held (zero velocity) after.
+TEST(ControlInput, InterpolateAndHold)
+{
+	InputBuffer b;
+	Posture p0, p1;
+	p1.rootPosition = Vec3(1.0, 0.0, 0.0);
+	p1.joints[0] = Vec3(0.0, 0.0, 0.4);
+	b.push(0.0, p0);
+	b.push(0.1, p1);
+	Target mid = b.sample(0.05);
+	EXPECT_NEAR(mid.posture.rootPosition.x, 0.5, 1e-12);
+	EXPECT_NEAR(mid.posture.joints[0].z, 0.2, 1e-9);
+	EXPECT_NEAR(mid.velocity.rootPosition.x, 10.0, 1e-9);
+	Target after = b.sample(0.5);
+	EXPECT_EQ(after.posture.rootPosition.x, 1.0);
+	EXPECT_EQ(after.velocity.rootPosition.x, 0.0);
+}
+
+// The same smooth motion delivered at 30 Hz (irregular) and at 120 Hz
+// gives nearly the same avatar: the controller's step does not depend on
+// the input rate.
+TEST(ControlInput, RateIndependent)
+{
+	fake::ScriptedPerformer perf(fake::Script::kPunches, {});
+	MotionLibrary lib;
+	auto run = [&](std::function<double(int)> time, int frames) {
+		AvatarController c(perf.skeleton(), lib);
+		InputBuffer b;
+		b.push(time(0), perf.posture(time(0)));
+		c.reset(0.0, b.sample(0.0));
+		int next = 1;
+		while (c.nextTime() < 3.0) {
+			const double t = c.nextTime();
+			while (next < frames && time(next) <= t + 0.05) { // ~50 ms latency buffer
+				b.push(time(next), perf.posture(time(next)));
+				++next;
+			}
+			c.step(b.sample(t));
+		}
+		return c.status().state.posture;
+	};
+	const Posture a = run([](int i) { return i / 120.0; }, 400);
+	const Posture b = run([](int i) { return i / 30.0 + (i % 3 == 1 ? 0.007 : 0.0); }, 100);
+	const double err = maxJointError(a, b);
+	std::printf("30 Hz irregular vs 120 Hz input: largest joint difference %.2f deg\n", err * 180.0 / M_PI);
+	EXPECT_LT(err, 3.0 * M_PI / 180.0);
+}
+
+TEST(ControlBalance, HullAndInside)
+{
+	struct Case {
+		const char *legend;
+		Point2 p;
+		bool inside;
+	} cases[] = {{"centre", {0.5, 0.5}, true},     {"corner", {1.0, 1.0}, true},
+		     {"outside x", {1.1, 0.5}, false}, {"outside z", {0.5, -0.01}, false},
+		     {"edge", {0.0, 0.3}, true}};
+	std::vector<Point2> pts{{0, 0}, {1, 0}, {1, 1}, {0, 1}, {0.5, 0.5}, {0.2, 0.7}, {1, 1}};
+	auto hull = convexHull(pts);
+	ASSERT_EQ(hull.size(), 4u);
+	for (const Case &c : cases)
+		EXPECT_EQ(insideConvex(hull, c.p), c.inside) << c.legend;
+	EXPECT_FALSE(insideConvex(convexHull({{0, 0}, {1, 1}}), {0.5, 0.5}));
+}
+
+// Eq. 4 with the body's leg length; standing still, the XcoM is the CoM and
+// lies inside the feet's polygon; moving, it leads the CoM by sqrt(l/g) v.
+TEST(ControlBalance, XcomEq4)
+{
+	fake::ScriptedPerformer perf(fake::Script::kIdle, {});
+	const auto &skel = perf.skeleton();
+	BalanceTracker tr(skel);
+	Posture m = perf.posture(0.0);
+	const double l = legLength(skel);
+	// Hip joint over the soles of a 1.70 m CMU-mean body (long CMU legs).
+	EXPECT_GT(l, 0.85);
+	EXPECT_LT(l, 1.05);
+	auto s0 = tr.update(model::forwardKinematics(skel, m), 0.01);
+	EXPECT_TRUE(s0.inside);
+	EXPECT_NEAR(glm::length(s0.xcom - s0.com), 0.0, 1e-12);
+	m.rootPosition += Vec3(0.01, 0.0, 0.0); // 1 m/s to the left
+	auto s1 = tr.update(model::forwardKinematics(skel, m), 0.01);
+	EXPECT_NEAR(s1.xcom.x - s1.com.x, std::sqrt(l / 9.81) * 1.0, 1e-9);
+	EXPECT_NEAR(s1.comVelocity.x, 1.0, 1e-9);
+	// The key's XcoM (heading frame, x = left) points left.
+	EXPECT_GT(s1.key[0], 0.2f);
+}
+
+// Eq. 5 scan against brute force on keys computed from CMU clips at many
+// times, plus random perturbations.
+TEST(ControlReactionDb, SearchMatchesBruteForce)
+{
+	std::vector<BalanceKey> keys;
+	for (const char *name : {"16_47", "09_01", "13_18", "140_03"}) {
+		auto bal = clipBalance(cmuClip(name));
+		for (size_t i = 5; i < bal.size(); i += 7)
+			keys.push_back(bal[i].key);
+	}
+	ASSERT_GT(keys.size(), 200u);
+	ReactionIndex idx;
+	for (const auto &k : keys)
+		idx.add(k);
+	std::mt19937_64 rng(7);
+	std::normal_distribution<float> n(0.0f, 0.1f);
+	for (int q = 0; q < 200; ++q) {
+		BalanceKey query = keys[rng() % keys.size()];
+		for (float &v : query)
+			v += n(rng);
+		int brute = 0;
+		for (size_t i = 1; i < keys.size(); ++i)
+			if (keyDistance(keys[i], query) < keyDistance(keys[static_cast<size_t>(brute)], query))
+				brute = static_cast<int>(i);
+		const int got = idx.nearest(query);
+		EXPECT_NEAR(keyDistance(keys[static_cast<size_t>(got)], query),
+			    keyDistance(keys[static_cast<size_t>(brute)], query), 1e-4f);
+	}
+	// Exact keys find themselves; a filter excludes.
+	EXPECT_EQ(idx.nearest(keys[17]), 17);
+	std::vector<bool> allowed(keys.size(), true);
+	allowed[17] = false;
+	EXPECT_NE(idx.nearest(keys[17], allowed), 17);
+	EXPECT_EQ(idx.nearest(keys[0], std::vector<bool>(keys.size(), false)), -1);
+}
+
+// Keytimes from the motion: a clip that stands, is pushed and steps (a CMU
+// walk start stands in for it) gets phase 2 at the first lift-off.
+TEST(ControlReactionDb, KeytimesFromMotion)
+{
+	ReactionClip rc;
+	rc.motion = cmuClip("16_47");
+	rc.outcome = Outcome::kStep;
+	analyzeReaction(rc, 0.1);
+	const Keytimes &k = rc.keytimes;
+	EXPECT_GE(k.key, 0.1);
+	EXPECT_LE(k.key, 0.3 + 1e-9);
+	EXPECT_GE(k.phase2, k.key);
+	EXPECT_LE(k.phase2, k.phase3);
+	EXPECT_LE(k.phase3, k.end);
+	EXPECT_THROW(analyzeReaction(rc, 100.0), std::invalid_argument);
+	// A fall (the get-up played backwards: standing, then down to the
+	// floor) has its passive phase where the pelvis has dropped.
+	ReactionClip fall;
+	fall.motion = cmuClip("140_03");
+	std::reverse(fall.motion.frames.begin(), fall.motion.frames.end());
+	fall.outcome = Outcome::kFall;
+	analyzeReaction(fall, 0.05);
+	const double drop = fall.motion.posture(fall.keytimes.phase3).rootPosition.y;
+	const double stand = fall.motion.posture(0.05).rootPosition.y;
+	EXPECT_NEAR(drop / stand, 0.75, 0.03);
+}
+
+TEST(ControlWeights, Fig7Curves)
+{
+	WeightOptions o; // wLow 0.1, aDuration 0.8, blend 0.3
+	struct Case {
+		const char *legend;
+		ReactionType type;
+		double t, input, reactive;
+	} cases[] = {
+		{"a at impact", ReactionType::kA, 0.0, 0.1, 0.0},
+		{"a halfway", ReactionType::kA, 0.4, 0.55, 0.0},
+		{"a done", ReactionType::kA, 0.8, 1.0, 0.0},
+		{"b start", ReactionType::kB, 0.0, 0.1, 0.0},
+		{"b reactive up", ReactionType::kB, 0.3, 0.1, 1.0},
+		{"b before blend", ReactionType::kB, 1.7, 0.1, 1.0},
+		{"b blending", ReactionType::kB, 1.85, 0.55, 0.5},
+		{"b recovered", ReactionType::kB, 2.0, 1.0, 0.0},
+		{"c phase 2", ReactionType::kC, 1.0, 0.1, 1.0},
+		{"c blending", ReactionType::kC, 1.85, 0.05, 1.0},
+		{"c passive", ReactionType::kC, 2.5, 0.0, 1.0},
+	};
+	for (const Case &c : cases) {
+		WeightPair w = reactionWeights(c.type, o, c.t, 0.0, 2.0, 3.0);
+		EXPECT_NEAR(w.input, c.input, 1e-9) << c.legend;
+		EXPECT_NEAR(w.reactive, c.reactive, 1e-9) << c.legend;
+	}
+	WeightPair tr = transitionWeights(o, 4.85, 0.0, 5.0);
+	EXPECT_NEAR(tr.input, 0.5, 1e-9);
+	EXPECT_NEAR(tr.reactive, 0.5, 1e-9);
+	// Eq. 6.
+	EXPECT_EQ(eq6(0.8, 2.0, 1.5), 0.8);
+	EXPECT_NEAR(eq6(0.8, 0.75, 1.5), 0.4, 1e-12);
+	EXPECT_EQ(eq6(0.8, 0.0, 1.5), 0.0);
+}
+
+namespace {
+
+// An avatar standing (idle performer) with a library; hits applied at 1 s.
+struct HitRun {
+	std::vector<AvatarStatus> log;
+	std::vector<Posture> input;
+};
+
+HitRun runHit(const MotionLibrary &lib, const Impact &hit, double seconds,
+	   std::function<Posture(double)> input = nullptr, ControllerOptions opt = {})
+{
+	fake::ScriptedPerformer perf(fake::Script::kIdle, {});
+	if (!input)
+		input = [&](double t) { return perf.posture(t); };
+	AvatarController c(perf.skeleton(), lib, opt);
+	Target t0;
+	t0.posture = input(0.0);
+	c.reset(0.0, t0);
+	HitRun r;
+	bool hitDone = false;
+	Posture prev = t0.posture;
+	while (c.nextTime() < seconds) {
+		const double t = c.nextTime();
+		if (!hitDone && t >= hit.t) {
+			c.impact(hit);
+			hitDone = true;
+		}
+		Target in;
+		in.posture = input(t);
+		in.velocity = model::postureVelocity(prev, in.posture, c.dt());
+		prev = in.posture;
+		r.log.push_back(c.step(in));
+		r.input.push_back(in.posture);
+	}
+	return r;
+}
+
+MotionLibrary fallLibrary()
+{
+	MotionLibrary lib;
+	ReactionClip fall;
+	fall.motion = cmuClip("140_03");
+	std::reverse(fall.motion.frames.begin(), fall.motion.frames.end());
+	fall.motion.name = "test_fall";
+	fall.outcome = Outcome::kFall;
+	analyzeReaction(fall, 0.05);
+	lib.addReaction(fall);
+	lib.setStandUp(cmuClip("140_03"));
+	return lib;
+}
+
+} // namespace
+
+// A small hit: type (a) only, the feet stay where they stood, and the
+// avatar is back on the input afterwards.
+TEST(ControlCoordinator, SmallImpactTypeA)
+{
+	MotionLibrary lib = fallLibrary();
+	Impact hit{1.0, model::kChest, Vec3(0.0, 0.0, -1.0), 8.0};
+	HitRun r = runHit(lib, hit, 3.0);
+	bool sawA = false;
+	Vec3 foot0 = r.log[95].pose.position[model::kLFoot];
+	double slide = 0.0;
+	for (const auto &s : r.log) {
+		EXPECT_NE(s.type, ReactionType::kC);
+		EXPECT_NE(s.type, ReactionType::kB);
+		sawA |= s.type == ReactionType::kA;
+		if (s.t > 0.95 && s.t < 2.0)
+			slide = std::max(slide, glm::length(s.pose.position[model::kLFoot] - foot0));
+	}
+	EXPECT_TRUE(sawA);
+	EXPECT_LT(slide, 0.005); // the locked foot does not slide
+	EXPECT_LT(maxJointError(r.log.back().state.posture, r.input.back()), 2.0 * M_PI / 180.0);
+}
+
+// A large hit with only falls in the database: balance lost, type (c), the
+// three phases, the stand-up, then tracking again within 5 degrees.
+TEST(ControlCoordinator, LargeImpactFallsAndStandsUp)
+{
+	MotionLibrary lib = fallLibrary();
+	Impact hit{1.0, model::kChest, Vec3(0.0, 0.0, -1.0), 60.0};
+	HitRun r = runHit(lib, hit, 16.0);
+	std::vector<Phase> seen;
+	double lowest = 10.0;
+	double backAt = -1.0;
+	for (const auto &s : r.log) {
+		if (seen.empty() || seen.back() != s.phase)
+			seen.push_back(s.phase);
+		lowest = std::min(lowest, s.pose.position[model::kPelvis].y);
+		if (s.type == ReactionType::kC) {
+			EXPECT_EQ(s.clip, 0);
+		}
+		if (backAt < 0 && s.t > 2.0 && s.phase == Phase::kNone)
+			backAt = s.t;
+	}
+	std::vector<Phase> want{Phase::kNone, Phase::k1, Phase::k2, Phase::k3, Phase::kTransition, Phase::kNone};
+	EXPECT_EQ(seen, want);
+	EXPECT_LT(lowest, 0.4); // it went down
+	ASSERT_GT(backAt, 0.0);
+	EXPECT_LT(backAt, 15.0);
+	size_t later = 0;
+	while (later + 1 < r.log.size() && r.log[later].t < backAt + 1.0)
+		++later;
+	const double err = maxJointError(r.log[later].state.posture, r.input[later]);
+	std::printf("fall: back to tracking at %.2f s; 1 s later the largest joint error is %.2f deg\n", backAt,
+		    err * 180.0 / M_PI);
+	EXPECT_LT(err, 5.0 * M_PI / 180.0);
+}
+
+// Determinism: the same input and hits give bit-identical states.
+TEST(ControlCoordinator, Deterministic)
+{
+	MotionLibrary lib = fallLibrary();
+	Impact hit{0.5, model::kHead, Vec3(1.0, 0.0, 0.3), 40.0};
+	HitRun a = runHit(lib, hit, 3.0), b = runHit(lib, hit, 3.0);
+	ASSERT_EQ(a.log.size(), b.log.size());
+	for (size_t i = 0; i < a.log.size(); ++i)
+		ASSERT_EQ(0, std::memcmp(&a.log[i].state, &b.log[i].state, sizeof(CharacterState))) << i;
+}
+
+// The opponent approaches, attacks with windows of the boxing clip and
+// lands hits on a standing avatar; its choices follow the seed.
+TEST(ControlOpponent, ApproachesAndHits)
+{
+	const MotionClip &box = cmuClip("13_18");
+	auto attacks = findAttacks(box, 3.0);
+	EXPECT_GE(attacks.size(), 3u);
+	fake::ScriptedPerformer perf(fake::Script::kIdle, {});
+	auto run = [&](uint64_t seed) {
+		OpponentOptions o;
+		o.seed = seed;
+		Opponent opp(box, box.skeleton, o);
+		std::vector<int> chosen;
+		int hits = 0;
+		double closest = 10.0;
+		for (int i = 1; i <= 1500; ++i) {
+			const double t = i * 0.01;
+			auto pose = model::forwardKinematics(perf.skeleton(), perf.posture(t));
+			auto h = opp.step(t, 0.01, perf.skeleton(), pose);
+			hits += h ? 1 : 0;
+			if (h) {
+				EXPECT_GT(h->impulse, 0.0);
+				EXPECT_NEAR(glm::length(h->direction), 1.0, 1e-9);
+			}
+			if (opp.attack() >= 0 && (chosen.empty() || chosen.back() != opp.attack()))
+				chosen.push_back(opp.attack());
+			const Vec3 d = opp.pose().position[model::kPelvis] - pose.position[model::kPelvis];
+			closest = std::min(closest, std::hypot(d.x, d.z));
+		}
+		return std::make_tuple(chosen, hits, closest);
+	};
+	auto [c1, h1, d1] = run(1);
+	auto [c2, h2, d2] = run(1);
+	auto [c3, h3, d3] = run(99);
+	std::printf("opponent: %zu attacks, %d hits, closest %.2f m\n", c1.size(), h1, d1);
+	EXPECT_EQ(c1, c2);
+	EXPECT_EQ(h1, h2);
+	EXPECT_NE(c1, c3);
+	EXPECT_LT(d1, 0.9);
+	EXPECT_GE(c1.size(), 4u);
+	EXPECT_GE(h1 + h3, 1);
+}
+
+// HITS.jsonl: good lines parse, bad ones give one-line errors naming the
+// line and field.
+TEST(ControlFiles, HitsFile)
+{
+	struct Case {
+		const char *legend;
+		const char *text;
+		const char *error; // substring, nullptr = valid
+	} cases[] = {
+		{"good", "{\"t\":1,\"segment\":\"chest\",\"direction\":[0,0,-1],\"impulse\":20}\n", nullptr},
+		{"bad segment", "{\"t\":1,\"segment\":\"chst\",\"direction\":[0,0,-1],\"impulse\":20}\n", ":1: segment:"},
+		{"zero direction", "{\"t\":1,\"segment\":\"chest\",\"direction\":[0,0,0],\"impulse\":20}\n", "direction"},
+		{"negative impulse", "{\"t\":1,\"segment\":\"head\",\"direction\":[1,0,0],\"impulse\":-2}\n", "impulse"},
+		{"missing t", "{\"segment\":\"head\",\"direction\":[1,0,0],\"impulse\":2}\n", ": t:"},
+		{"unknown key", "{\"t\":1,\"segment\":\"head\",\"direction\":[1,0,0],\"impulse\":2,\"x\":1}\n", "x: unknown"},
+		{"backwards", "{\"t\":2,\"segment\":\"head\",\"direction\":[1,0,0],\"impulse\":2}\n"
+			      "{\"t\":1,\"segment\":\"head\",\"direction\":[1,0,0],\"impulse\":2}\n", ":2: t:"},
+		{"not json", "hello\n", ":1: JSON"},
+	};
+	const std::string path = ::testing::TempDir() + "/control_hits_test.jsonl";
+	for (const Case &c : cases) {
+		{
+			std::ofstream f(path);
+			f << c.text;
+		}
+		if (!c.error) {
+			auto hits = loadHits(path);
+			ASSERT_EQ(hits.size(), 1u) << c.legend;
+			EXPECT_EQ(hits[0].segment, model::kChest);
+			continue;
+		}
+		try {
+			loadHits(path);
+			ADD_FAILURE() << c.legend << ": no error";
+		} catch (const io::InputError &e) {
+			EXPECT_NE(std::string(e.what()).find(c.error), std::string::npos) << c.legend << ": " << e.what();
+			EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << c.legend;
+		}
+	}
+}

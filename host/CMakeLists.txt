@@ -70,7 +70,7 @@ doppel_add_library(control
           src/control/motion_clip.cpp src/control/reaction_db.cpp src/control/reaction_weights.cpp
           src/control/impact.cpp src/control/opponent.cpp src/control/coordinator.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
-  LIBS doppel::solve doppel::model)
+  LIBS doppel::walk doppel::physics doppel::solve doppel::model)
 # The eq. 5 scan vectorises its square roots only without errno.
 set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 # control_files: the control library's I/O edge (clips, sidecars, the

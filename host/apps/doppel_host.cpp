@@ -21,6 +21,7 @@
 #include "control/input_buffer.hpp"
 #include "control/library_files.hpp"
 #include "control/opponent.hpp"
+#include "walk/walk_detector.hpp"
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
 #include "io/input_error.hpp"
@@ -58,6 +59,8 @@ const char *kHelp =
 	"  --reactions FILE     reaction index from build-db (default DIR/reactions/index.json\n"
 	"                       if present, else every reactions/*.bvh with its sidecar)\n"
 	"  --no-opponent        no opponent\n"
+	"  --no-walk            no walking in place (the walking motion is built from\n"
+	"                       DIR/cmu/16_47, 08_04, 132_17, 16_27, 16_20, 09_01, 16_36)\n"
 	"  --no-player-recovery the player's step never turns a fall into a recovery\n"
 	"build-db:\n"
 	"  CLIP.bvh...          reaction clips (io::writeBvh format) with NAME.json sidecars\n"
@@ -147,7 +150,15 @@ std::string logLine(const control::AvatarStatus &s, const control::MotionLibrary
 	o.reserve(2600);
 	o += "{\"t\":";
 	num(o, s.t);
-	o += ",\"walk\":{\"state\":\"none\",\"speed\":0,\"turn\":0}";
+	o += ",\"walk\":{\"state\":\"";
+	o += walk::walkStateName(s.walk.state);
+	o += "\",\"speed\":";
+	num(o, s.walking ? s.walk.speed : 0.0);
+	o += ",\"turn\":";
+	num(o, s.walking ? s.walk.turn : 0.0);
+	o += ",\"walking\":";
+	o += s.walking ? "true" : "false";
+	o += '}';
 	o += ",\"reaction\":{\"phase\":\"";
 	o += control::phaseName(s.phase);
 	o += "\",\"type\":";
@@ -295,6 +306,7 @@ int buildDb(int argc, char **argv)
 struct Solved {
 	std::vector<double> t;
 	std::vector<model::Posture> postures;
+	std::vector<std::array<double, model::kSegmentCount>> confidence;
 	model::Skeleton skeleton;
 	std::string summary;
 };
@@ -349,6 +361,7 @@ Solved solveInput(const std::string &input, const solve::MarkerSet &set, const s
 			continue;
 		out.t.push_back(frames[i].t);
 		out.postures.push_back(res[i].posture);
+		out.confidence.push_back(res[i].confidence);
 	}
 	if (out.t.empty())
 		throw io::InputError(input + ": no frame shows the pelvis");
@@ -390,7 +403,7 @@ int main(int argc, char **argv)
 	cli::Args args(argc, argv,
 		       {"--markerset", "--input", "--hits", "--seed", "--log-json", "--seconds", "--noise-mm",
 			"--calib-seconds", "--height", "--rate", "--motions", "--reactions"},
-		       {"--headless", "--no-opponent", "--no-player-recovery", "--quiet"});
+		       {"--headless", "--no-opponent", "--no-player-recovery", "--no-walk", "--quiet"});
 	if (args.help()) {
 		std::fputs(kHelp, stdout);
 		return 0;
@@ -424,11 +437,6 @@ int main(int argc, char **argv)
 		std::vector<control::Impact> hits;
 		if (args.has("--hits"))
 			hits = control::loadHits(args.str("--hits", ""));
-		control::MotionLibrary lib;
-		std::unique_ptr<control::MotionClip> boxing;
-		loadLibrary(args.str("--motions", cli::dataPath("motions")), args.str("--reactions", ""), lib, boxing,
-			    !args.has("--no-opponent"), quiet);
-
 		solve::SequenceOptions so;
 		so.calibrationSeconds = calibSeconds;
 		so.calibration.prior.stature = height;
@@ -436,6 +444,13 @@ int main(int argc, char **argv)
 					     static_cast<uint64_t>(seed));
 		if (!quiet)
 			std::fprintf(stderr, "doppel-host: %s\n", in.summary.c_str());
+		control::MotionLibrary lib;
+		std::unique_ptr<control::MotionClip> boxing;
+		const std::string motions = args.str("--motions", cli::dataPath("motions"));
+		loadLibrary(motions, args.str("--reactions", ""), lib, boxing, !args.has("--no-opponent"), quiet);
+		if (!args.has("--no-walk"))
+			lib.walk = control::loadWalkMotion(motions + "/cmu", cli::dataPath("jointmaps/cmu.json"),
+							   control::legLength(in.skeleton));
 
 		control::ControllerOptions co;
 		co.rate = rate;
@@ -483,7 +498,8 @@ int main(int argc, char **argv)
 				opponentHit.reset();
 			}
 			feed(t);
-			const control::AvatarStatus &s = avatar.step(buffer.sample(t));
+			const control::AvatarStatus &s =
+				avatar.step(buffer.sample(t), next > 0 ? &in.confidence[next - 1] : nullptr);
 			if (opponent)
 				opponentHit = opponent->step(t, avatar.dt(), avatar.skeleton(), s.pose);
 			if (render)

@@ -80,9 +80,26 @@ const char *reactionTypeName(ReactionType t)
 	return nullptr;
 }
 
+namespace {
+
+// The detector's speed table from the walking motion in use, so that the
+// avatar's feet cover the ground its stride does (walk_detector.hpp).
+walk::DetectorOptions detectorOptions(const MotionLibrary &lib)
+{
+	walk::DetectorOptions o;
+	if (lib.walk) {
+		o.speedForCadence.clear();
+		for (double c : {0.8, 1.0, 1.5, 2.0, 2.5, 2.8})
+			o.speedForCadence.push_back({c, lib.walk->speedForCadence(c)});
+	}
+	return o;
+}
+
+} // namespace
+
 AvatarController::AvatarController(const Skeleton &skel, const MotionLibrary &library, ControllerOptions options)
 	: skel_(skel), lib_(library), opt_(options), dt_(1.0 / options.rate), leg_(legLength(skel)),
-	  balance_(skel, options.contactHeight)
+	  balance_(skel, options.contactHeight), detector_(detectorOptions(library))
 {
 	if (!(options.rate >= 100.0 && options.rate <= 10000.0))
 		throw std::invalid_argument("controller rate must be 100 .. 10000 Hz");
@@ -111,12 +128,20 @@ void AvatarController::reset(double t, const Target &input)
 	status_.balance = balance_.update(status_.pose, dt_);
 	status_.heading = status_.balance.heading;
 	lastCapture_ = input;
+	detector_.reset();
+	havePrevWalk_ = false;
 }
 
 void AvatarController::impact(const Impact &hit)
 {
 	applyImpact(status_.state, skel_, hit);
 	++status_.impacts;
+	if (status_.walking) { // an impact ends the walk; track the player from here
+		status_.walking = false;
+		status_.walkBlend = 0.0;
+		havePrevWalk_ = false;
+		reanchor(lastCapture_, false);
+	}
 	if (r_.type == ReactionType::kNone || r_.type == ReactionType::kA) {
 		r_ = Reaction{};
 		r_.type = ReactionType::kA;
@@ -139,7 +164,7 @@ Target AvatarController::placeInput(const Target &capture) const
 	return p.apply(capture);
 }
 
-void AvatarController::reanchor(const Target &capture)
+void AvatarController::reanchor(const Target &capture, bool releaseFeet)
 {
 	const Posture &a = status_.state.posture;
 	const double ha = headingOf(rotvecToQuat(a.rootRotation));
@@ -147,7 +172,8 @@ void AvatarController::reanchor(const Target &capture)
 	anchorYaw_ = std::remainder(ha - hi, 2.0 * M_PI);
 	const Vec3 turned = rotvecRotate(yawRotvec(anchorYaw_), capture.posture.rootPosition);
 	anchorOffset_ = Vec3(a.rootPosition.x - turned.x, 0.0, a.rootPosition.z - turned.z);
-	locked_ = {false, false};
+	if (releaseFeet)
+		locked_ = {false, false};
 }
 
 bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
@@ -338,9 +364,53 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 	status_.footLocked = locked_;
 }
 
-const AvatarStatus &AvatarController::step(const Target &capture)
+bool AvatarController::updateWalk(double t, const Target &capture, Target *walkTarget)
+{
+	const walk::WalkStatus &ws = status_.walk;
+	const bool free = r_.type == ReactionType::kNone && !r_.standingUp;
+	if (!lib_.walk || !free) {
+		status_.walking = false;
+		status_.walkBlend = 0.0;
+		havePrevWalk_ = false;
+		return false;
+	}
+	if (ws.walking && !status_.walking) {
+		status_.walking = true;
+		walkRoot_ = Vec3(status_.state.posture.rootPosition.x, 0.0, status_.state.posture.rootPosition.z);
+		walkHeading_ = status_.heading;
+		havePrevWalk_ = false;
+	}
+	if (!status_.walking)
+		return false;
+	const double rate = dt_ / opt_.walkBlend;
+	status_.walkBlend = ws.walking ? std::min(1.0, status_.walkBlend + rate) : std::max(0.0, status_.walkBlend - rate);
+	if (status_.walkBlend <= 0.0 && !ws.walking) {
+		status_.walking = false;
+		havePrevWalk_ = false;
+		reanchor(capture, false);
+		return false;
+	}
+	const double speed = ws.walking ? ws.speed : ws.speed * status_.walkBlend;
+	const walk::RootMotion rm = walk::rootMotion(walkHeading_, speed, ws.turn, dt_);
+	walkRoot_ += rm.displacement;
+	walkHeading_ += rm.headingChange;
+	const walk::WalkSample sample = lib_.walk->sample(ws.genericTime, speed, ws.turn);
+	walkTarget->posture = walk::placeInWorld(sample.posture, walkRoot_, walkHeading_);
+	walkTarget->velocity = havePrevWalk_ ? model::postureVelocity(prevWalkTarget_, walkTarget->posture, dt_)
+					     : Posture{};
+	prevWalkTarget_ = walkTarget->posture;
+	havePrevWalk_ = true;
+	// The player is tracked from where the avatar walks.
+	reanchor(capture, false);
+	(void)t;
+	return true;
+}
+
+const AvatarStatus &AvatarController::step(const Target &capture,
+					   const std::array<double, kSegmentCount> *confidence)
 {
 	const double t = status_.t + dt_;
+	status_.walk = detector_.update(t, forwardKinematics(skel_, capture.posture), confidence);
 	lastCapture_ = capture;
 	Target in = placeInput(capture);
 	status_.inputPose = forwardKinematics(skel_, in.posture);
@@ -369,7 +439,18 @@ const AvatarStatus &AvatarController::step(const Target &capture)
 
 	Target sys;
 	bool haveSys = false;
-	if (r_.standingUp && lib_.standUp) {
+	if (updateWalk(t, capture, &sys)) {
+		haveSys = true;
+		in = placeInput(capture);
+		status_.inputPose = forwardKinematics(skel_, in.posture);
+		const double b = status_.walkBlend;
+		const double g = eq6(1.0 - status_.walk.scores.armSwing, inputSpeedSum_, opt_.weights.speedThreshold);
+		for (int p = 0; p < kPartCount; ++p) {
+			const double wi = p == kPartLower ? 1.0 - b : 1.0 - b * (1.0 - g);
+			status_.input[static_cast<size_t>(p)] = wi;
+			status_.system[static_cast<size_t>(p)] = 1.0 - wi;
+		}
+	} else if (r_.standingUp && lib_.standUp) {
 		sys = r_.standPlace.apply(lib_.standUp->sample(t + r_.standOffset));
 		haveSys = true;
 	} else if (r_.clip >= 0) {

@@ -33,9 +33,24 @@
 //     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
 //     the leg's joint velocities follow the correction;
 //  7. the balance state (XcoM, support polygon, key) of the new pose.
+// Walking (section 6, when the library has a walking motion): the
+// walk::WalkDetector watches the input (capture frame); while it says
+// walking and no reaction runs, the walking motion, sampled at the
+// detector's generic time, speed and turn and moved through the world by
+// walk::rootMotion, is the system-generated motion. Its weight rises over
+// walkBlend seconds after the start and falls over walkBlend after the
+// stop. Section 6.3: the lower body and pelvis follow the walk (input
+// weight 1 - blend); the upper body, arms and head take the input with
+// weight g = eq6(1 - armSwing, player's hand and head speed sum, v) at a
+// full walk (1 - blend (1 - g) while blending): an arm swinging like a
+// walking arm, or still, leaves the upper body to the walk, any other
+// movement (a punch, a wave) is tracked. While walking the anchor follows
+// the avatar, so the player is tracked from where the avatar has walked
+// to. An impact ends the walk.
 // Deterministic: the same inputs, impacts and library give the same states.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -43,6 +58,8 @@
 #include "control/impact.hpp"
 #include "control/reaction_db.hpp"
 #include "control/reaction_weights.hpp"
+#include "walk/walk_detector.hpp"
+#include "walk/walk_motion.hpp"
 
 namespace doppel::control {
 
@@ -54,6 +71,8 @@ struct MotionLibrary {
 	std::optional<MotionClip> standUp;
 	double standUpStart = 0.0; // where the stand-up clip starts rising (standUpSpan())
 	double standUpEnd = 0.0;   // where it stands still
+	// The walking motion (section 6.1); no walking without it.
+	std::unique_ptr<walk::WalkMotion> walk;
 	void addReaction(ReactionClip clip);
 	void setStandUp(MotionClip clip);
 };
@@ -75,6 +94,7 @@ struct ControllerOptions {
 	double footReleaseDistance = 0.12; // m, target foot away from its lock
 	double footLockReach = 0.015; // m, avatar foot to target foot for a lock
 	double speedSmoothing = 0.1; // s, low-pass of the eq. 6 speeds
+	double walkBlend = 0.3;      // s, walking weight ramps
 	bool playerRecovery = true;
 	double recoveryHold = 0.1; // s
 };
@@ -99,6 +119,9 @@ struct AvatarStatus {
 	double heading = 0.0;
 	std::array<bool, 2> footLocked{false, false}; // left, right
 	int impacts = 0;             // impacts applied so far
+	walk::WalkStatus walk;       // the detector's view of the input
+	bool walking = false;        // the walking motion is being tracked
+	double walkBlend = 0.0;      // its weight on the lower body
 };
 
 class AvatarController {
@@ -114,8 +137,11 @@ public:
 	double nextTime() const { return status_.t + dt_; }
 	// Apply an impact now (its t is not used).
 	void impact(const Impact &hit);
-	// Advance one step with the input target at nextTime().
-	const AvatarStatus &step(const Target &input);
+	// Advance one step with the input target at nextTime() and, when
+	// known, the solver's confidence per segment of the newest input frame
+	// (the walking detector bridges dropouts with it).
+	const AvatarStatus &step(const Target &input,
+				 const std::array<double, model::kSegmentCount> *confidence = nullptr);
 	const AvatarStatus &status() const { return status_; }
 	const model::Skeleton &skeleton() const { return skel_; }
 
@@ -142,7 +168,8 @@ private:
 	void updateReaction(double t, const Target &inputWorld);
 	void startClip(int clip, double t, const BalanceState &at, double atTime);
 	bool playerSupportsXcom(const model::Pose &inputPose) const;
-	void reanchor(const Target &captureInput);
+	void reanchor(const Target &captureInput, bool releaseFeet = true);
+	bool updateWalk(double t, const Target &capture, Target *walkTarget);
 	Target placeInput(const Target &capture) const;
 	void lockFeet(const Posture &target, const Posture &before);
 
@@ -165,6 +192,11 @@ private:
 	Target lastCapture_;
 	std::array<Vec3, 2> prevTargetAnkle_{};
 	bool haveTargetAnkle_ = false;
+	walk::WalkDetector detector_;
+	Vec3 walkRoot_{0.0};
+	double walkHeading_ = 0.0;
+	Posture prevWalkTarget_;
+	bool havePrevWalk_ = false;
 	Vec3 avatarRef_{0.0}, inputRef_{0.0};
 	double avatarRefHeading_ = 0.0, inputRefHeading_ = 0.0;
 };

@@ -216,6 +216,23 @@ std::vector<Impact> loadHits(const std::string &path)
 	return hits;
 }
 
+std::unique_ptr<walk::WalkMotion> loadWalkMotion(const std::string &cmuDir, const std::string &jointMapPath,
+						 double avatarLegLength)
+{
+	std::vector<walk::ExampleClip> clips;
+	for (const std::string &name : walk::defaultExampleNames()) {
+		MotionClip c = loadMappedClip(cmuDir + "/" + name + ".bvh", jointMapPath);
+		clips.push_back(walk::ExampleClip{c.name, c.frameTime, c.skeleton, std::move(c.frames)});
+	}
+	walk::WalkMotionOptions mo;
+	mo.avatarLegLength = avatarLegLength;
+	try {
+		return std::make_unique<walk::WalkMotion>(std::move(clips), mo);
+	} catch (const std::invalid_argument &e) {
+		throw InputError(cmuDir + ": " + e.what());
+	}
+}
+
 void writeFileAtomic(const std::string &path, const std::string &text)
 {
 	const std::string tmp = path + ".tmp";

@@ -24,6 +24,7 @@
 // [0, 1e6], impulse in (0, 1000], times not decreasing.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,12 @@ void writeReactionIndex(const std::string &indexPath, const std::vector<std::str
 void loadReactionIndex(const std::string &indexPath, MotionLibrary &library);
 
 std::vector<Impact> loadHits(const std::string &path);
+
+// The walking motion from the default example clips
+// (walk::defaultExampleNames()) in @cmuDir, for an avatar with this leg
+// length (legLength()). Throws io::InputError.
+std::unique_ptr<walk::WalkMotion> loadWalkMotion(const std::string &cmuDir, const std::string &jointMapPath,
+						 double avatarLegLength);
 
 // Write @text to @path atomically (a temporary file in the same folder,
 // checked writes and close, then rename). Throws io::InputError.

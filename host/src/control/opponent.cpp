@@ -7,45 +7,13 @@
 
 #include "control/balance.hpp"
 #include "model/rotvec.hpp"
+#include "physics/collision.hpp"
 
 namespace doppel::control {
 
 using namespace model;
 
 namespace {
-
-// Closest points of segments p1-q1 and p2-q2 (Ericson, Real-Time Collision
-// Detection, 5.1.9); returns the squared distance.
-double closestSegments(const Vec3 &p1, const Vec3 &q1, const Vec3 &p2, const Vec3 &q2, Vec3 *c1, Vec3 *c2)
-{
-	const Vec3 d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2;
-	const double a = glm::dot(d1, d1), e = glm::dot(d2, d2), f = glm::dot(d2, r);
-	double s = 0.0, t = 0.0;
-	if (a <= 1e-12 && e <= 1e-12) {
-		s = t = 0.0;
-	} else if (a <= 1e-12) {
-		t = std::clamp(f / e, 0.0, 1.0);
-	} else {
-		const double c = glm::dot(d1, r);
-		if (e <= 1e-12) {
-			s = std::clamp(-c / a, 0.0, 1.0);
-		} else {
-			const double b = glm::dot(d1, d2), den = a * e - b * b;
-			s = den > 1e-12 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;
-			t = (b * s + f) / e;
-			if (t < 0.0) {
-				t = 0.0;
-				s = std::clamp(-c / a, 0.0, 1.0);
-			} else if (t > 1.0) {
-				t = 1.0;
-				s = std::clamp((b - c) / a, 0.0, 1.0);
-			}
-		}
-	}
-	*c1 = p1 + d1 * s;
-	*c2 = p2 + d2 * t;
-	return glm::dot(*c1 - *c2, *c1 - *c2);
-}
 
 // Ping-pong through [a, b] (no jump when a guard loop wraps).
 double pingPong(double u, double a, double b)
@@ -119,7 +87,6 @@ void Opponent::startMode(Mode m, double t, const Pose &avatarPose)
 {
 	mode_ = m;
 	modeStart_ = t;
-	hitThisAttack_ = false;
 	attack_ = -1;
 	floor_ = Vec3(pose_.position[kPelvis].x, 0.0, pose_.position[kPelvis].z);
 	const Vec3 to = avatarPose.position[kPelvis] - floor_;
@@ -179,48 +146,32 @@ std::optional<Impact> Opponent::step(double t, double dt, const Skeleton &avatar
 	integrate(state_, trackingAcceleration(state_, target, options_.gains), dt);
 	pose_ = forwardKinematics(skel_, state_.posture);
 
-	// Hits: a hand capsule touching an avatar capsule while moving towards it.
+	// Collisions (physics::collide: capsule contacts, Moore & Wilhelms
+	// impulse on the effective bodies): the impulse on the avatar is the
+	// hit; the opponent takes the opposite one.
 	std::optional<Impact> hit;
-	const std::array<int, 2> hands{kLHand, kRHand};
-	const auto mine = collisionCapsules(skel_, pose_);
-	const auto theirs = collisionCapsules(avatarSkel, avatarPose);
-	for (size_t k = 0; k < 2; ++k) {
-		const Vec3 handPos = pose_.position[hands[k]];
-		const Vec3 v = havePrev_ ? (handPos - prevHand_[k]) / dt : Vec3(0.0);
-		prevHand_[k] = handPos;
-		if (hit || hitThisAttack_ || t - lastHit_ < options_.cooldown || mode_ != Mode::kAttack)
-			continue;
-		const Capsule &h = mine[static_cast<size_t>(hands[k])];
-		double bestPen = 0.0;
-		int seg = -1;
-		Vec3 dir(0.0);
-		for (int s = 0; s < kSegmentCount; ++s) {
-			const Capsule &c = theirs[static_cast<size_t>(s)];
-			Vec3 ch, ca;
-			const double d2 = closestSegments(h.a, h.b, c.a, c.b, &ch, &ca);
-			const double pen = h.radius + c.radius - std::sqrt(d2);
-			if (pen > bestPen) {
-				bestPen = pen;
-				seg = s;
-				dir = ca - ch;
+	if (havePrev_ && t - lastHit_ >= options_.cooldown) {
+		const physics::CharacterState me = physics::characterState(skel_, prevPose_, pose_, dt);
+		const physics::CharacterState them =
+			physics::characterState(avatarSkel, havePrevAvatar_ ? prevAvatar_ : avatarPose, avatarPose, dt);
+		if (auto c = physics::collide(me, them, contacts_)) {
+			const physics::Impact &on = c->response.onB;
+			if (on.impulse >= options_.minImpulse) {
+				Impact imp;
+				imp.t = t;
+				imp.segment = on.segment;
+				imp.direction = on.direction;
+				imp.impulse = on.impulse;
+				hit = imp;
+				lastHit_ = t;
+				const physics::Impact &back = c->response.onA;
+				applyImpact(state_, skel_, Impact{t, back.segment, back.direction, back.impulse});
 			}
 		}
-		if (seg < 0)
-			continue;
-		const double dl = glm::length(dir);
-		const Vec3 n = dl > 1e-6 ? dir / dl : (glm::length(v) > 0.0 ? glm::normalize(v) : Vec3(0.0, 0.0, -1.0));
-		const double vn = glm::dot(v, n);
-		if (vn < options_.minHitSpeed)
-			continue;
-		Impact imp;
-		imp.t = t;
-		imp.segment = seg;
-		imp.direction = glm::normalize(v);
-		imp.impulse = options_.effectiveMass * vn;
-		hit = imp;
-		hitThisAttack_ = true;
-		lastHit_ = t;
 	}
+	prevPose_ = pose_;
+	prevAvatar_ = avatarPose;
+	havePrevAvatar_ = true;
 	havePrev_ = true;
 	return hit;
 }

@@ -1,8 +1,10 @@
 // control/opponent.hpp - the autonomous opponent (Oshita 2006 section 7):
 // it approaches the avatar and attacks with motions chosen at random
 // (seeded) from a motion set, tracking them with the same PD controllers
-// as the avatar. Its hands hit the avatar when their capsules touch the
-// avatar's while moving towards it.
+// as the avatar. Contacts between the two characters' capsules get the
+// Moore & Wilhelms impulse of physics::collide(); the avatar's share is a
+// hit (an Impact for the coordinator), the opponent takes the opposite one
+// through applyImpact().
 //
 // Motion set: attack windows found in a clip (the boxing clip 13_18): every
 // local maximum of a hand's speed relative to the pelvis above
@@ -25,6 +27,7 @@
 
 #include "control/impact.hpp"
 #include "control/motion_clip.hpp"
+#include "physics/collision.hpp"
 
 namespace doppel::control {
 
@@ -35,8 +38,7 @@ struct OpponentOptions {
 	double attackRange = 0.75; // m, pelvis to pelvis on the floor
 	double pauseMin = 0.6, pauseMax = 1.8; // s
 	double attackSpeed = 3.0;  // m/s, hand speed that marks a punch
-	double effectiveMass = 2.0; // kg, the punching fist and forearm
-	double minHitSpeed = 1.5;  // m/s, hand speed towards the avatar
+	double minImpulse = 1.0;   // N s: lighter contacts are brushes, not hits
 	double cooldown = 0.4;     // s between hits
 	Gains gains{};
 };
@@ -83,11 +85,10 @@ private:
 	Vec3 floor_{0.0};        // where it stands
 	double yaw_ = 0.0;       // facing
 	double lastHit_ = -1e9;
-	bool hitThisAttack_ = false;
 	CharacterState state_;
-	model::Pose pose_;
-	std::array<Vec3, 2> prevHand_{};
-	bool havePrev_ = false;
+	model::Pose pose_, prevPose_, prevAvatar_;
+	bool havePrev_ = false, havePrevAvatar_ = false;
+	std::vector<physics::Contact> contacts_;
 };
 
 } // namespace doppel::control

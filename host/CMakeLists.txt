@@ -83,3 +83,8 @@ add_executable(doppel-host apps/doppel_host.cpp)
 target_link_libraries(doppel-host PRIVATE doppel::control_files doppel::control doppel::fake doppel::io doppel::solve doppel::model)
 target_compile_definitions(doppel-host PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 doppel_warnings(doppel-host)
+doppel_add_benchmark(bench_control SOURCES bench/bench_control.cpp
+  LIBS doppel::control_files doppel::control doppel::fake)
+if(TARGET bench_control)
+  target_compile_definitions(bench_control PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()

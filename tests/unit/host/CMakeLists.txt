@@ -20,3 +20,5 @@ if(TARGET doppel_ragdoll)
 endif()
 doppel_add_gtest(host_control_test SOURCES control_test.cpp LIBS doppel::control_files doppel::control doppel::fake LABELS host)
 target_compile_definitions(host_control_test PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+doppel_add_gtest(host_walk_acceptance_test SOURCES walk_acceptance_test.cpp
+  LIBS doppel::walk doppel::fake doppel::io doppel::solve LABELS host)

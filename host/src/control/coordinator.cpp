@@ -153,6 +153,7 @@ void AvatarController::impact(const Impact &hit)
 		inputRef_ = 0.5 * (in.position[kLFoot] + in.position[kRFoot]);
 		avatarRefHeading_ = headingOf(a.rotation[kPelvis]);
 		inputRefHeading_ = headingOf(in.rotation[kPelvis]);
+		inputRefSupport_ = playerSupport(in);
 	}
 }
 
@@ -176,17 +177,25 @@ void AvatarController::reanchor(const Target &capture, bool releaseFeet)
 		locked_ = {false, false};
 }
 
-bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
+std::vector<Point2> AvatarController::playerSupport(const Pose &inputPose) const
 {
 	std::vector<Point2> hull = supportPolygon(skel_, inputPose, opt_.contactHeight);
 	for (Point2 &p : hull) {
 		Vec3 r = toHeadingFrame(inputRefHeading_, Vec3(p.x - inputRef_.x, 0.0, p.z - inputRef_.z));
 		p = Point2{r.x, r.z};
 	}
-	hull = convexHull(std::move(hull));
+	return convexHull(std::move(hull));
+}
+
+bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
+{
 	const Vec3 &x = status_.balance.xcom;
-	Vec3 r = toHeadingFrame(avatarRefHeading_, Vec3(x.x - avatarRef_.x, 0.0, x.z - avatarRef_.z));
-	return insideConvex(hull, Point2{r.x, r.z});
+	const Vec3 r = toHeadingFrame(avatarRefHeading_, Vec3(x.x - avatarRef_.x, 0.0, x.z - avatarRef_.z));
+	const Point2 p{r.x, r.z};
+	// The player's own movement must make the difference: the XcoM is
+	// outside the base the player stood on at the impact and inside the
+	// one the player stands on now.
+	return !insideConvex(inputRefSupport_, p) && insideConvex(playerSupport(inputPose), p);
 }
 
 void AvatarController::startClip(int clip, double t, const BalanceState &at, double atTime)
@@ -227,7 +236,10 @@ void AvatarController::updateReaction(double t, const Target &capture)
 			}
 			if (t - r_.searchStart >= opt_.searchWindow) {
 				const int found = lib_.index.nearest(r_.best.key);
-				if (found >= 0)
+				// A clip that recovers without a step says this impact is
+				// recovered in the active control phase: type (a) goes on
+				// without a reactive motion (section 5: (a) uses none).
+				if (found >= 0 && lib_.reactions[static_cast<size_t>(found)].outcome != Outcome::kRecover)
 					startClip(found, t, r_.best, r_.bestTime);
 				r_.searching = false;
 			}

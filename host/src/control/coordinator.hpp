@@ -13,18 +13,22 @@
 //     the support polygon within type (a)'s phase 1, the balance state is
 //     watched for searchWindow more seconds and the one with the largest
 //     balance value is the search key (eq. 5) into the reaction database;
-//     the clip found gives type (b) (outcome recover/step) or (c) (fall),
-//     placed where the avatar stands and timed so that its key frame is
+//     the clip found gives type (b) (outcome step) or (c) (fall); a
+//     "recover" clip (no protective step) means the impact is recovered in
+//     the active control phase, so type (a) goes on without a clip;
+//     a clip is placed where the avatar stands and timed so that its key frame is
 //     the moment of that balance state. After a type (c) clip the stand-up
 //     clip is played (section 5.4), then the input is tracked again;
 //  3. player recovery (beyond the paper, section 7's future work): during
 //     phases 1-2 of a type (c) reaction, if the player's own base of
 //     support, placed under the avatar (feet relative to the pelvis on the
 //     floor, in the heading frame), contains the avatar's XcoM for
-//     recoveryHold seconds, the fall becomes a recovery: the database is
-//     searched again among the recover/step clips and the reaction goes on
-//     as type (b) from there; the input's lower body weight is raised to
-//     1 so the avatar takes the player's step;
+//     recoveryHold seconds while the base the player stood on at the
+//     impact does not (the player's own step made the difference), the
+//     fall becomes a recovery: the reaction goes on as type (b), blending
+//     back to the input over `blend` seconds from there, and the input's
+//     lower body weight is raised to 1 so the avatar takes the player's
+//     step;
 //  4. weights per part (Fig. 7; eq. 6 on the upper body, arms and head);
 //  5. the two controllers' accelerations, blended, integrated;
 //  6. feet in contact (near the floor and slow, in the avatar and in the
@@ -167,6 +171,7 @@ private:
 	};
 	void updateReaction(double t, const Target &inputWorld);
 	void startClip(int clip, double t, const BalanceState &at, double atTime);
+	std::vector<Point2> playerSupport(const model::Pose &inputPose) const;
 	bool playerSupportsXcom(const model::Pose &inputPose) const;
 	void reanchor(const Target &captureInput, bool releaseFeet = true);
 	bool updateWalk(double t, const Target &capture, Target *walkTarget);
@@ -199,6 +204,7 @@ private:
 	bool havePrevWalk_ = false;
 	Vec3 avatarRef_{0.0}, inputRef_{0.0};
 	double avatarRefHeading_ = 0.0, inputRefHeading_ = 0.0;
+	std::vector<Point2> inputRefSupport_;
 };
 
 } // namespace doppel::control

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
+#include <optional>
 #include <fstream>
 #include <sstream>
 
@@ -82,8 +84,9 @@ MotionClip loadModelClip(const std::string &bvhPath)
 	for (int s = 0; s < model::kSegmentCount; ++s) {
 		map.origin[static_cast<size_t>(s)] = std::string(model::segmentName(s));
 		map.frame[static_cast<size_t>(s)] = map.origin[static_cast<size_t>(s)];
-		map.tipEndOf[static_cast<size_t>(s)] = map.origin[static_cast<size_t>(s)];
 	}
+	for (int leaf : {model::kHead, model::kLHand, model::kRHand, model::kLToe, model::kRToe})
+		map.tipEndOf[static_cast<size_t>(leaf)] = map.origin[static_cast<size_t>(leaf)];
 	return fromMapped(io::MappedClip(io::loadBvh(bvhPath), map, bvhPath), bvhPath);
 }
 
@@ -118,8 +121,30 @@ ReactionClip loadReactionClip(const std::string &bvhPath)
 	} catch (const std::invalid_argument &e) {
 		throw InputError(bvhPath + ": " + e.what());
 	}
-	if (const json *k = ju::optionalMember(j, "keytimes"))
-		readKeytimes(*k, side, "keytimes", rc.keytimes, dur);
+	if (const json *k = ju::optionalMember(j, "keytimes")) {
+		if (!k->is_object())
+			ju::fail(side, "keytimes", "expected an object");
+		// The generator's names (data/motions/reactions/README.md):
+		// step -> phase 2 begins; settled -> recovered (phase 3 of a
+		// recovery); ground -> the passive phase has begun by then.
+		auto opt = [&](const char *name) -> std::optional<double> {
+			const json *v = ju::optionalMember(*k, name);
+			if (!v || v->is_null())
+				return std::nullopt;
+			return ju::number(*v, side, std::string("keytimes.") + name, 0.0, dur + 1e-6);
+		};
+		Keytimes &kt = rc.keytimes;
+		if (auto st = opt("step"))
+			kt.phase2 = std::clamp(*st, kt.key, kt.end);
+		if (rc.outcome == Outcome::kFall) {
+			if (auto g = opt("ground"))
+				kt.phase3 = std::min(kt.phase3, *g);
+		} else if (auto se = opt("settled")) {
+			kt.phase3 = *se;
+		}
+		kt.phase3 = std::clamp(kt.phase3, kt.phase2, kt.end);
+		readKeytimes(*k, side, "keytimes", kt, dur);
+	}
 	return rc;
 }
 

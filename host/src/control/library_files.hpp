@@ -10,8 +10,11 @@
 //    "outcome": "recover" | "step" | "fall", "keytimes": {...}}
 // (data/motions/reactions/README.md). Keytimes and the index key are
 // computed from the motion (reaction_db.hpp) with the sidecar's impact.t as
-// the first keytime; keys in the sidecar's "keytimes" named impact, key,
-// phase2, phase3 or end replace the computed ones.
+// the first keytime. The generator's sidecar keytimes refine them: "step"
+// (the first protective step, or null) is phase2, "settled" is phase3 of a
+// recover/step clip, "ground" (first non-foot floor contact) bounds phase3
+// of a fall from above; keys named impact, key, phase2, phase3 or end
+// replace the computed ones outright.
 //
 // Reaction database index (written by `doppel-host build-db`):
 //   {"format": "doppel-reaction-db", "version": 1, "key_layout": "...",

@@ -16,7 +16,8 @@
 //             start of the passive phase, when the pelvis has dropped to 75 %
 //             of its height at the impact;
 //   end     - end of the clip.
-// Reaction type: "recover" and "step" are type (b), "fall" is type (c).
+// Reaction type: "step" is type (b), "fall" type (c); a "recover" clip
+// (no step) keeps type (a) (coordinator.hpp).
 #pragma once
 
 #include <optional>

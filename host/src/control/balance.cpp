@@ -129,15 +129,17 @@ const BalanceState &BalanceTracker::update(const Pose &pose, double dt)
 		pose.position[kLHand] - pose.position[kLUpperArm], pose.position[kRHand] - pose.position[kRUpperArm],
 		pose.position[kLFoot] - pose.position[kLThigh], pose.position[kRFoot] - pose.position[kRThigh],
 		headTop - pose.position[kPelvis]};
-	for (int i = 0; i < 3; ++i)
-		s.key[static_cast<size_t>(i)] = static_cast<float>(x[i]);
+	// Keys are in leg lengths, so bodies of other sizes compare.
+	const double unit = 1.0 / leg_;
+	s.key[0] = static_cast<float>(x.x * unit);
+	s.key[1] = static_cast<float>(x.z * unit);
 	for (size_t j = 0; j < 5; ++j) {
 		Vec3 r = toHeadingFrame(s.heading, rel[j]);
 		Vec3 v = have_ && dt > 0.0 ? (r - prevRel_[j]) / dt : Vec3(0.0);
 		prevRel_[j] = r;
 		Vec3 xee = r + tc_ * v;
 		for (int i = 0; i < 3; ++i)
-			s.key[3 + 3 * j + static_cast<size_t>(i)] = static_cast<float>(xee[i]);
+			s.key[2 + 3 * j + static_cast<size_t>(i)] = static_cast<float>(xee[i] * unit);
 	}
 	have_ = true;
 	return s;
@@ -145,10 +147,11 @@ const BalanceState &BalanceTracker::update(const Pose &pose, double dt)
 
 float keyDistance(const BalanceKey &a, const BalanceKey &b, float wXcom, float wJ)
 {
-	float e = 0.0f;
-	for (size_t g = 0; g < 6; ++g) {
-		float dx = a[3 * g] - b[3 * g], dy = a[3 * g + 1] - b[3 * g + 1], dz = a[3 * g + 2] - b[3 * g + 2];
-		e += (g == 0 ? wXcom : wJ) * std::sqrt(dx * dx + dy * dy + dz * dz);
+	float e = wXcom * std::hypot(a[0] - b[0], a[1] - b[1]);
+	for (size_t g = 0; g < 5; ++g) {
+		const size_t o = 2 + 3 * g;
+		float dx = a[o] - b[o], dy = a[o + 1] - b[o + 1], dz = a[o + 2] - b[o + 2];
+		e += wJ * std::sqrt(dx * dx + dy * dy + dz * dz);
 	}
 	return e;
 }

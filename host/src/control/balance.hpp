@@ -7,18 +7,23 @@
 // (legLength()), g = 9.81 m/s^2. XEE applies eq. 4 to an end effector's
 // position relative to the root of its limb.
 //
-// Key layout (18 numbers, the "balance key"; the paper's 15 are XcoM + four
+// Key layout (17 numbers, the "balance key"; the paper's 15 are XcoM + four
 // limbs, but its eq. 5 sums over "hands, feet and head", so the head is
 // included here). All in the heading frame: origin on the floor, x = the
 // character's left, y = world up, z = the character's front (the pelvis
 // +Z axis projected on the floor; its +X when the pelvis faces straight up
 // or down).
-//   [0..2]   XcoM relative to the midpoint of the ankles on the floor;
-//   [3..5]   XEE of the left wrist relative to the left shoulder;
-//   [6..8]   XEE of the right wrist relative to the right shoulder;
-//   [9..11]  XEE of the left ankle relative to the left hip;
-//   [12..14] XEE of the right ankle relative to the right hip;
-//   [15..17] XEE of the top of the head relative to the pelvis origin.
+//   [0..1]   XcoM relative to the midpoint of the ankles, on the floor (x, z):
+//            its height is left out, since a falling clip's key, taken up
+//            to 0.2 s after its impact, already has the CoM dropping, which
+//            an avatar searched at its impact cannot show yet;
+//   [2..4]   XEE of the left wrist relative to the left shoulder;
+//   [5..7]   XEE of the right wrist relative to the right shoulder;
+//   [8..10]  XEE of the left ankle relative to the left hip;
+//   [11..13] XEE of the right ankle relative to the right hip;
+//   [14..16] XEE of the top of the head relative to the pelvis origin.
+// Every entry is divided by the leg length l, so that keys of bodies of
+// different sizes compare (the XcoM then reads p / l + v / sqrt(g l)).
 // Velocities are finite differences between consecutive updates of a
 // BalanceTracker, so clip keys and the avatar's live keys are computed the
 // same way.
@@ -40,7 +45,7 @@ namespace doppel::control {
 
 using model::Vec3;
 
-constexpr int kKeySize = 18;
+constexpr int kKeySize = 17;
 using BalanceKey = std::array<float, kKeySize>;
 constexpr double kGravity = 9.81;
 

@@ -189,7 +189,10 @@ std::vector<Point2> AvatarController::playerSupport(const Pose &inputPose) const
 
 bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
 {
-	const Vec3 &x = status_.balance.xcom;
+	// The XcoM at the loss of balance (the search key's state): Hof's
+	// capture point, where a step stops the fall. The avatar's current
+	// XcoM follows the fall clip and runs away from any step.
+	const Vec3 &x = r_.best.xcom;
 	const Vec3 r = toHeadingFrame(avatarRefHeading_, Vec3(x.x - avatarRef_.x, 0.0, x.z - avatarRef_.z));
 	const Point2 p{r.x, r.z};
 	// The player's own movement must make the difference: the XcoM is
@@ -223,7 +226,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 		break;
 	case ReactionType::kA: {
 		const BalanceState &b = status_.balance;
-		if (!r_.searching && !b.inside && t - r_.t0 <= wo.aDuration && lib_.index.size() > 0) {
+		if (!r_.searching && !r_.searched && !b.inside && t - r_.t0 <= wo.aDuration && lib_.index.size() > 0) {
 			r_.searching = true;
 			r_.searchStart = status_.t;
 			r_.best = b;
@@ -242,6 +245,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 				if (found >= 0 && lib_.reactions[static_cast<size_t>(found)].outcome != Outcome::kRecover)
 					startClip(found, t, r_.best, r_.bestTime);
 				r_.searching = false;
+				r_.searched = true;
 			}
 		}
 		if (r_.type == ReactionType::kA) {
@@ -257,7 +261,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 	}
 	case ReactionType::kB:
 	case ReactionType::kC: {
-		if (r_.type == ReactionType::kC && opt_.playerRecovery && !r_.recovered && t < r_.p3 - wo.blend) {
+		if (r_.type == ReactionType::kC && opt_.playerRecovery && !r_.recovered && t < r_.p3) {
 			r_.recoveryFor = playerSupportsXcom(status_.inputPose) ? r_.recoveryFor + dt_ : 0.0;
 			if (r_.recoveryFor >= opt_.recoveryHold) {
 				// The player stepped under the avatar's XcoM: recover from
@@ -352,6 +356,7 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 			// foot happened to touch down.
 			locked_[side] = true;
 			lockAt_[side] = ta;
+			lockRot_[side] = tp.rotation[ft];
 		}
 		if (!locked_[side])
 			continue;
@@ -363,7 +368,7 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 			locked_[side] = false;
 			continue;
 		}
-		const Quat footWorld = pose.rotation[ft];
+		const Quat footWorld = lockRot_[side]; // the sole stays where it stands
 		const int jt = jointOfSegment(th), js = jointOfSegment(sh), jf = jointOfSegment(ft);
 		m.joints[jt] = quatToRotvec(glm::inverse(pose.rotation[kPelvis]) * res.upper);
 		m.joints[js] = quatToRotvec(glm::inverse(res.upper) * res.lower);

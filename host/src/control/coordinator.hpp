@@ -22,7 +22,9 @@
 //  3. player recovery (beyond the paper, section 7's future work): during
 //     phases 1-2 of a type (c) reaction, if the player's own base of
 //     support, placed under the avatar (feet relative to the pelvis on the
-//     floor, in the heading frame), contains the avatar's XcoM for
+//     floor, in the heading frame), contains the XcoM the avatar had when
+//     its balance was judged lost (the search key's state: Hof's capture
+//     point, where a step stops an inverted pendulum) for
 //     recoveryHold seconds while the base the player stood on at the
 //     impact does not (the player's own step made the difference), the
 //     fall becomes a recovery: the reaction goes on as type (b), blending
@@ -33,7 +35,8 @@
 //  5. the two controllers' accelerations, blended, integrated;
 //  6. feet in contact (near the floor and slow, in the avatar and in the
 //     blended target, and within footLockReach of each other) are locked
-//     where the target foot stands, and the leg is
+//     where the target foot stands, in position and orientation, and the
+//     leg is
 //     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
 //     the leg's joint velocities follow the correction;
 //  7. the balance state (XcoM, support polygon, key) of the new pose.
@@ -154,6 +157,7 @@ private:
 		ReactionType type = ReactionType::kNone;
 		double t0 = 0.0;          // impact
 		bool searching = false;
+		bool searched = false;    // one search per impact
 		double searchStart = 0.0;
 		BalanceState best;
 		double bestTime = 0.0;
@@ -194,6 +198,7 @@ private:
 	double inputSpeedSum_ = 0.0;
 	std::array<bool, 2> locked_{false, false};
 	std::array<Vec3, 2> lockAt_{};
+	std::array<Quat, 2> lockRot_{};
 	Target lastCapture_;
 	std::array<Vec3, 2> prevTargetAnkle_{};
 	bool haveTargetAnkle_ = false;

@@ -3,70 +3,43 @@
 
 #include <cmath>
 
+#include "physics/collision.hpp"
+
 namespace doppel::control {
 
 using namespace model;
 
-namespace {
-
-Vec3 segmentCom(const Skeleton &skel, const Pose &pose, int s)
-{
-	// The same centre fractions as model::centreOfMass would need; the
-	// midpoint of the segment is close enough for the lever arms here.
-	return pose.position[s] + pose.rotation[s] * (0.5 * skel.tip[s]);
-}
-
-bool carries(int ancestor, int s)
-{
-	for (; s >= 0; s = segmentParent(s))
-		if (s == ancestor)
-			return true;
-	return false;
-}
-
-// Inertia about a unit axis through @pivot of the segments under @top
-// (all segments for top < 0), point masses.
-double inertiaAbout(const Skeleton &skel, const Pose &pose, int top, const Vec3 &pivot, const Vec3 &axis)
-{
-	double I = 0.0;
-	for (int s = 0; s < kSegmentCount; ++s) {
-		if (top >= 0 && !carries(top, s))
-			continue;
-		const double m = massFraction(s) * skel.mass;
-		const Vec3 d = segmentCom(skel, pose, s) - pivot;
-		const double along = glm::dot(d, axis);
-		I += m * (glm::dot(d, d) - along * along);
-	}
-	// Each segment's own inertia about its centre: a floor so that a
-	// lever arm along the axis does not divide by zero.
-	return I + 0.02 * skel.mass * 0.01;
-}
-
-} // namespace
-
 void applyImpact(CharacterState &state, const Skeleton &skel, const Impact &hit)
 {
 	const double len = glm::length(hit.direction);
-	if (!(hit.impulse > 0.0) || !(len > 0.0))
+	if (!(hit.impulse > 0.0) || !(len > 0.0) || hit.segment < 0 || hit.segment >= kSegmentCount)
 		return;
 	const Vec3 J = hit.direction / len * hit.impulse;
 	const Pose pose = forwardKinematics(skel, state.posture);
-	const Vec3 point = segmentCom(skel, pose, hit.segment);
-	state.velocity.rootPosition += J / skel.mass;
-	const Vec3 com = centreOfMass(skel, pose);
-	auto angular = [&](int top, const Vec3 &pivot) {
-		const Vec3 L = glm::cross(point - pivot, J);
-		const double l = glm::length(L);
-		if (l < 1e-12)
-			return Vec3(0.0);
-		return L / inertiaAbout(skel, pose, top, pivot, L / l);
-	};
-	state.velocity.rootRotation += angular(-1, com);
-	for (int s = hit.segment; s > kPelvis; s = segmentParent(s)) {
-		const Vec3 w = angular(s, pose.position[s]); // world
-		const int parent = segmentParent(s);
-		state.velocity.joints[jointOfSegment(s)] += glm::inverse(pose.rotation[parent]) * w;
+	const auto mask = physics::effectiveSegments(hit.segment);
+	const physics::RigidBody body = physics::lockedBody(skel, pose, mask);
+	if (!(body.mass > 0.0))
+		return;
+	// The impulse acts at the struck segment's centre of mass.
+	const Vec3 point = pose.position[hit.segment] +
+			   pose.rotation[hit.segment] * (physics::segmentCentreFraction(hit.segment) * skel.tip[hit.segment]);
+	const Vec3 dv = J / body.mass;
+	const Vec3 dw = glm::inverse(body.inertia) * glm::cross(point - body.centre, J);
+	if (mask[kPelvis]) { // the whole body: the root moves and turns
+		state.velocity.rootPosition += dv + glm::cross(dw, pose.position[kPelvis] - body.centre);
+		state.velocity.rootRotation += dw;
+		return;
 	}
+	// A limb: it swings about its root joint (the first segment of the
+	// limb that carries mass: upper arm or thigh), the body stays.
+	int root = hit.segment;
+	while (segmentParent(root) >= 0 && mask[segmentParent(root)] && massFraction(segmentParent(root)) > 0.0)
+		root = segmentParent(root);
+	const Vec3 lever = body.centre - pose.position[root];
+	const double l2 = glm::dot(lever, lever);
+	// Angular velocity that moves the limb's centre by dv, plus its spin.
+	Vec3 w = dw + (l2 > 1e-9 ? glm::cross(lever, dv) / l2 : Vec3(0.0));
+	state.velocity.joints[jointOfSegment(root)] += glm::inverse(pose.rotation[segmentParent(root)]) * w;
 }
 
 } // namespace doppel::control

@@ -1,15 +1,15 @@
 // control/impact.hpp - an impact on a character (a hit by the opponent or a
 // scripted hit from HITS.jsonl) and its effect on the character's velocity.
 //
-// The response is the impulse's effect on a chain of rigid bodies with the
-// mass matrix approximated by its diagonal (a Jacobian-transpose
-// response): the root gets dv = J / m and dw = I_body^-1 (r x J) about
-// the centre of mass, and each joint between the hit segment and the root
-// gets dw_j = (r_j x J) / I_j, I_j the inertia about the joint's axis of
-// the segments it carries (point masses at the segments' centres of mass,
-// de Leva's fractions), so a hit on a hand swings the arm more than the
-// trunk. Velocities are in the model's frames (joint rates in the parent's
-// frame).
+// The response treats the character as physics' "effective body" of the
+// struck segment at that instant (physics::effectiveSegments, the model
+// Moore & Wilhelms' response in physics/collision.hpp uses): for the
+// pelvis, abdomen, chest or head the whole body locked rigid, so the root
+// gets dv = J / m and dw = I^-1 (r x J) about the centre of mass; for a
+// limb segment the limb locked rigid, swinging about its root joint (upper
+// arm or thigh) with the angular velocity that moves its centre by J / m
+// plus its own spin. Velocities are in the model's frames (joint rates in
+// the parent's frame).
 #pragma once
 
 #include "control/tracking.hpp"

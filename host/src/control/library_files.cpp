@@ -154,7 +154,7 @@ void writeReactionIndex(const std::string &indexPath, const std::vector<std::str
 	std::ostringstream o;
 	o.precision(6);
 	o << "{\"format\": \"doppel-reaction-db\", \"version\": 1,\n"
-	     " \"key_layout\": \"xcom-ankles, xee-lwrist-lshoulder, xee-rwrist-rshoulder, xee-lankle-lhip, "
+	     " \"key_layout\": \"xcom-ankles (x z), xee-lwrist-lshoulder, xee-rwrist-rshoulder, xee-lankle-lhip, "
 	     "xee-rankle-rhip, xee-headtop-pelvis; heading frame x left y up z front; metres\",\n"
 	     " \"clips\": [";
 	for (size_t i = 0; i < clips.size(); ++i) {

@@ -20,7 +20,7 @@
 //   {"format": "doppel-reaction-db", "version": 1, "key_layout": "...",
 //    "clips": [{"file": "NAME.bvh" (relative to the index's folder),
 //               "outcome", "keytimes": {impact, key, phase2, phase3, end},
-//               "key": [18 numbers]}]}
+//               "key": [17 numbers]}]}
 //
 // HITS.jsonl: one object per line {"t": s, "segment": name,
 // "direction": [x, y, z] (world, not zero), "impulse": N s}; t in

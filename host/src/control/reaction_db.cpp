@@ -122,13 +122,21 @@ int ReactionIndex::nearest(const BalanceKey &q, const std::vector<bool> &allowed
 	dist_.assign(count_, 0.0f);
 	float *e = dist_.data();
 	// One pass per key group, vectorisable over the clips.
-	for (size_t g = 0; g < 6; ++g) {
-		const float w = g == 0 ? 5.0f : 1.0f;
-		const float *x = dims_[3 * g].data(), *y = dims_[3 * g + 1].data(), *z = dims_[3 * g + 2].data();
-		const float qx = q[3 * g], qy = q[3 * g + 1], qz = q[3 * g + 2];
+	{
+		const float *x = dims_[0].data(), *z = dims_[1].data();
+		const float qx = q[0], qz = q[1];
+		for (size_t i = 0; i < count_; ++i) {
+			const float dx = x[i] - qx, dz = z[i] - qz;
+			e[i] = 5.0f * std::sqrt(dx * dx + dz * dz);
+		}
+	}
+	for (size_t g = 0; g < 5; ++g) {
+		const size_t o = 2 + 3 * g;
+		const float *x = dims_[o].data(), *y = dims_[o + 1].data(), *z = dims_[o + 2].data();
+		const float qx = q[o], qy = q[o + 1], qz = q[o + 2];
 		for (size_t i = 0; i < count_; ++i) {
 			const float dx = x[i] - qx, dy = y[i] - qy, dz = z[i] - qz;
-			e[i] += w * std::sqrt(dx * dx + dy * dy + dz * dz);
+			e[i] += std::sqrt(dx * dx + dy * dy + dz * dz);
 		}
 	}
 	int best = -1;

@@ -287,7 +287,7 @@ int buildDb(int argc, char **argv)
 		for (const std::string &c : clips) {
 			control::ReactionClip rc = control::loadReactionClip(c);
 			const control::Keytimes &k = rc.keytimes;
-			std::printf("%s: %s, key at %.3f s (|XcoM| %.3f m), impact %.3f, phase2 %.3f, phase3 %.3f, end %.3f s\n",
+			std::printf("%s: %s, key at %.3f s (|XcoM| %.3f leg lengths), impact %.3f, phase2 %.3f, phase3 %.3f, end %.3f s\n",
 				    c.c_str(), control::outcomeName(rc.outcome), k.key,
 				    std::hypot(rc.key[0], rc.key[2]), k.impact, k.phase2, k.phase3, k.end);
 			files.push_back(fs::absolute(c).lexically_relative(base).string());

@@ -361,9 +361,14 @@ HitRun runHit(const MotionLibrary &lib, const Impact &hit, double seconds,
 MotionLibrary fallLibrary()
 {
 	MotionLibrary lib;
+	// The get-up's rising part played backwards: standing, then down.
 	ReactionClip fall;
 	fall.motion = cmuClip("140_03");
-	std::reverse(fall.motion.frames.begin(), fall.motion.frames.end());
+	auto [from, to] = standUpSpan(fall.motion);
+	auto &f = fall.motion.frames;
+	const double ft = fall.motion.frameTime;
+	f = std::vector<Posture>(f.begin() + static_cast<long>(from / ft), f.begin() + static_cast<long>(to / ft) + 1);
+	std::reverse(f.begin(), f.end());
 	fall.motion.name = "test_fall";
 	fall.outcome = Outcome::kFall;
 	analyzeReaction(fall, 0.05);

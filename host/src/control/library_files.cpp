@@ -64,7 +64,8 @@ void readKeytimes(const json &k, const std::string &src, const std::string &fiel
 							    {"end", &kt.end}};
 	for (auto [name, dst] : names)
 		if (const json *v = ju::optionalMember(k, name))
-			*dst = ju::number(*v, src, field + "." + name, 0.0, dur + 1e-6);
+			// Written to 9 digits: allow their rounding past the end.
+			*dst = std::min(dur, ju::number(*v, src, field + "." + name, 0.0, dur + 1e-6 * (1.0 + dur)));
 }
 
 } // namespace
@@ -152,7 +153,7 @@ void writeReactionIndex(const std::string &indexPath, const std::vector<std::str
 			const std::vector<ReactionClip> &clips)
 {
 	std::ostringstream o;
-	o.precision(6);
+	o.precision(9);
 	o << "{\"format\": \"doppel-reaction-db\", \"version\": 1,\n"
 	     " \"key_layout\": \"xcom-ankles (x z), xee-lwrist-lshoulder, xee-rwrist-rshoulder, xee-lankle-lhip, "
 	     "xee-rankle-rhip, xee-headtop-pelvis; heading frame x left y up z front; metres\",\n"

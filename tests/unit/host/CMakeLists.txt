@@ -22,3 +22,7 @@ doppel_add_gtest(host_control_test SOURCES control_test.cpp LIBS doppel::control
 target_compile_definitions(host_control_test PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 doppel_add_gtest(host_walk_acceptance_test SOURCES walk_acceptance_test.cpp
   LIBS doppel::walk doppel::fake doppel::io doppel::solve LABELS host)
+add_test(NAME host_doppel_host_cli_test
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/host_cli_test.sh $<TARGET_FILE_DIR:doppel-host>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_doppel_host_cli_test PROPERTIES TIMEOUT 120 LABELS host)

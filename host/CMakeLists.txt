@@ -73,8 +73,9 @@ doppel_add_library(control
           src/control/impact.cpp src/control/opponent.cpp src/control/coordinator.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::walk doppel::physics doppel::solve doppel::model)
-# The eq. 5 scan vectorises its square roots only without errno.
-set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# The eq. 5 scan vectorises (square roots included) only without errno and
+# with the dynamic cost model (-O2 uses the "very cheap" one).
+set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fvect-cost-model=dynamic")
 # control_files: the control library's I/O edge (clips, sidecars, the
 # reaction index, HITS.jsonl).
 doppel_add_library(control_files

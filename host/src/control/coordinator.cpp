@@ -38,7 +38,7 @@ std::pair<double, double> standUpSpan(const MotionClip &clip)
 		low = std::min(low, m.rootPosition.y);
 	}
 	size_t up = h.size() - 1;
-	while (up > 0 && h[up - 1] >= 0.92 * top)
+	while (up > 0 && h[up - 1] >= 0.85 * top)
 		--up;
 	size_t rise = 0;
 	while (rise < up && h[rise] < low + 0.1 * (top - low))

@@ -86,7 +86,7 @@ struct MotionLibrary {
 
 // The part of a stand-up clip that is played: from 1 s before the pelvis
 // first rises 10 % of the way from its lowest to its highest height (a
-// clip may lie still for seconds first) to 0.5 s after it reaches 92 % of
+// clip may lie still for seconds first) to 0.5 s after it reaches 85 % of
 // its highest height for good (clamped to the clip).
 std::pair<double, double> standUpSpan(const MotionClip &clip);
 

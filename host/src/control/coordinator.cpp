@@ -201,9 +201,9 @@ bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
 	return !insideConvex(inputRefSupport_, p) && insideConvex(playerSupport(inputPose), p);
 }
 
-void AvatarController::startClip(int clip, double t, const BalanceState &at, double atTime)
+// Play reaction clip @clip from now (@t) on, its key frame at @atTime.
+void AvatarController::startClip(int clip, double t, double atTime)
 {
-	(void)at;
 	const ReactionClip &c = lib_.reactions[static_cast<size_t>(clip)];
 	r_.clip = clip;
 	r_.clipOffset = c.keytimes.key - atTime;
@@ -243,7 +243,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 				// recovered in the active control phase: type (a) goes on
 				// without a reactive motion (section 5: (a) uses none).
 				if (found >= 0 && lib_.reactions[static_cast<size_t>(found)].outcome != Outcome::kRecover)
-					startClip(found, t, r_.best, r_.bestTime);
+					startClip(found, t, r_.bestTime);
 				r_.searching = false;
 				r_.searched = true;
 			}
@@ -283,7 +283,6 @@ void AvatarController::updateReaction(double t, const Target &capture)
 		if (r_.type == ReactionType::kC && t >= r_.end) {
 			if (lib_.standUp) {
 				r_.standingUp = true;
-				r_.s0 = t;
 				r_.s1 = t + lib_.standUpEnd - lib_.standUpStart;
 				r_.standOffset = lib_.standUpStart - t;
 				r_.standPlace = alignPostures(lib_.standUp->skeleton, lib_.standUp->posture(lib_.standUpStart),
@@ -313,7 +312,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 			w = WeightPair{};
 			phase = Phase::kNone;
 		} else {
-			w = transitionWeights(wo, t, r_.s0, r_.s1);
+			w = transitionWeights(wo, t, r_.s1);
 			phase = Phase::kTransition;
 		}
 	}
@@ -381,7 +380,7 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 	status_.footLocked = locked_;
 }
 
-bool AvatarController::updateWalk(double t, const Target &capture, Target *walkTarget)
+bool AvatarController::updateWalk(const Target &capture, Target *walkTarget)
 {
 	const walk::WalkStatus &ws = status_.walk;
 	const bool free = r_.type == ReactionType::kNone && !r_.standingUp;
@@ -419,7 +418,6 @@ bool AvatarController::updateWalk(double t, const Target &capture, Target *walkT
 	havePrevWalk_ = true;
 	// The player is tracked from where the avatar walks.
 	reanchor(capture, false);
-	(void)t;
 	return true;
 }
 
@@ -456,7 +454,7 @@ const AvatarStatus &AvatarController::step(const Target &capture,
 
 	Target sys;
 	bool haveSys = false;
-	if (updateWalk(t, capture, &sys)) {
+	if (updateWalk(capture, &sys)) {
 		haveSys = true;
 		in = placeInput(capture);
 		status_.inputPose = forwardKinematics(skel_, in.posture);

@@ -167,18 +167,18 @@ private:
 		Placement place;
 		double p2 = 0.0, p3 = 0.0, end = 0.0; // controller times
 		bool standingUp = false;
-		double s0 = 0.0, s1 = 0.0, standOffset = 0.0;
+		double s1 = 0.0, standOffset = 0.0; // stand-up end, clip time - t
 		Placement standPlace;
 		bool reanchored = false;
 		bool recovered = false;
 		double recoveryFor = 0.0;
 	};
 	void updateReaction(double t, const Target &inputWorld);
-	void startClip(int clip, double t, const BalanceState &at, double atTime);
+	void startClip(int clip, double t, double atTime);
 	std::vector<Point2> playerSupport(const model::Pose &inputPose) const;
 	bool playerSupportsXcom(const model::Pose &inputPose) const;
 	void reanchor(const Target &captureInput, bool releaseFeet = true);
-	bool updateWalk(double t, const Target &capture, Target *walkTarget);
+	bool updateWalk(const Target &capture, Target *walkTarget);
 	Target placeInput(const Target &capture) const;
 	void lockFeet(const Posture &target, const Posture &before);
 

@@ -120,11 +120,10 @@ std::optional<Impact> Opponent::step(double t, double dt, const Skeleton &avatar
 	const Vec3 toAvatar = avatarPose.position[kPelvis] - pose_.position[kPelvis];
 	const double dist = std::hypot(toAvatar.x, toAvatar.z);
 	if (t >= modeEnd_ || (mode_ == Mode::kApproach && dist <= options_.attackRange)) {
-		Mode next = mode_ == Mode::kAttack ? Mode::kWait
-			    : dist > options_.attackRange ? Mode::kApproach
-							  : Mode::kAttack;
-		if (mode_ == Mode::kApproach && dist <= options_.attackRange)
-			next = Mode::kAttack;
+		// attack -> wait -> approach (while out of range) -> attack.
+		const Mode next = mode_ == Mode::kAttack ? Mode::kWait
+				  : dist > options_.attackRange ? Mode::kApproach
+								: Mode::kAttack;
 		startMode(next, t, avatarPose);
 	}
 	double clipT = mode_ == Mode::kAttack ? clipStart_ + (t - modeStart_)

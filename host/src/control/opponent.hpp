@@ -53,6 +53,7 @@ std::vector<AttackWindow> findAttacks(const MotionClip &clip, double attackSpeed
 class Opponent {
 public:
 	enum class Mode { kApproach, kAttack, kWait };
+	// @clip is borrowed and must outlive the opponent; @skel is its body.
 	// Throws std::invalid_argument when the clip has no attack window.
 	Opponent(const MotionClip &clip, const model::Skeleton &skel, OpponentOptions options);
 

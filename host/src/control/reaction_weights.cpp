@@ -41,9 +41,8 @@ WeightPair reactionWeights(ReactionType type, const WeightOptions &o, double t, 
 	return w;
 }
 
-WeightPair transitionWeights(const WeightOptions &o, double t, double s0, double s1)
+WeightPair transitionWeights(const WeightOptions &o, double t, double s1)
 {
-	(void)s0;
 	const double up = ramp(t, s1 - o.blend, s1);
 	return WeightPair{up, 1.0 - up};
 }

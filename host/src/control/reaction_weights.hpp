@@ -40,8 +40,8 @@ struct WeightPair {
 // both; phase 2 starts at the clip's phase2 keytime, which the curves do
 // not need).
 WeightPair reactionWeights(ReactionType type, const WeightOptions &o, double t, double t0, double p3, double end);
-// Weights at t of a stand-up transition over [s0, s1].
-WeightPair transitionWeights(const WeightOptions &o, double t, double s0, double s1);
+// Weights at t of a stand-up transition that ends at s1.
+WeightPair transitionWeights(const WeightOptions &o, double t, double s1);
 // Eq. 6: f(t) scaled by the sum of the player's hand and head speeds.
 double eq6(double f, double speedSum, double threshold);
 

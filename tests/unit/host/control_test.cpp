@@ -309,7 +309,7 @@ TEST(ControlWeights, Fig7Curves)
 		EXPECT_NEAR(w.input, c.input, 1e-9) << c.legend;
 		EXPECT_NEAR(w.reactive, c.reactive, 1e-9) << c.legend;
 	}
-	WeightPair tr = transitionWeights(o, 4.85, 0.0, 5.0);
+	WeightPair tr = transitionWeights(o, 4.85, 5.0);
 	EXPECT_NEAR(tr.input, 0.5, 1e-9);
 	EXPECT_NEAR(tr.reactive, 0.5, 1e-9);
 	// Eq. 6.

@@ -317,7 +317,8 @@ void AvatarController::updateReaction(double t, const Target &capture)
 		}
 	}
 	status_.phase = phase;
-	status_.type = r_.standingUp ? ReactionType::kNone : r_.type;
+	// The stand-up is the end of a type (c) reaction.
+	status_.type = r_.standingUp ? ReactionType::kC : r_.type;
 	status_.clip = r_.clip;
 	status_.standingUp = r_.standingUp;
 	status_.recoveredByPlayer = r_.recovered;

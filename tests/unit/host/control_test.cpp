@@ -415,7 +415,7 @@ TEST(ControlCoordinator, LargeImpactFallsAndStandsUp)
 		if (seen.empty() || seen.back() != s.phase)
 			seen.push_back(s.phase);
 		lowest = std::min(lowest, s.pose.position[model::kPelvis].y);
-		if (s.type == ReactionType::kC) {
+		if (s.type == ReactionType::kC && s.phase != Phase::kTransition) {
 			EXPECT_EQ(s.clip, 0);
 		}
 		if (backAt < 0 && s.t > 2.0 && s.phase == Phase::kNone)

@@ -450,7 +450,7 @@ int main(int argc, char **argv)
 		loadLibrary(motions, args.str("--reactions", ""), lib, boxing, !args.has("--no-opponent"), quiet);
 		if (!args.has("--no-walk"))
 			lib.walk = control::loadWalkMotion(motions + "/cmu", cli::dataPath("jointmaps/cmu.json"),
-							   control::legLength(in.skeleton));
+							   in.skeleton);
 
 		control::ControllerOptions co;
 		co.rate = rate;

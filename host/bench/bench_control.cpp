@@ -33,7 +33,7 @@ Fixture &fixture()
 		x->boxing = loadMappedClip(kData + "/motions/cmu/13_18.bvh", map);
 		x->lib.setStandUp(loadMappedClip(kData + "/motions/cmu/140_03.bvh", map));
 		fake::ScriptedPerformer perf(fake::Script::kPunches, {});
-		x->lib.walk = loadWalkMotion(kData + "/motions/cmu", map, legLength(perf.skeleton()));
+		x->lib.walk = loadWalkMotion(kData + "/motions/cmu", map, perf.skeleton());
 		fake::ScriptedPerformer walker(fake::Script::kWalk, {});
 		for (int i = 0; i < 1000; ++i) {
 			x->punches.push_back(perf.posture(i * 0.01));

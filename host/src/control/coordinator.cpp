@@ -345,7 +345,13 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 		const Vec3 tv = (ta - prevTargetAnkle_[side]) / dt_;
 		const bool first = !haveTargetAnkle_;
 		prevTargetAnkle_[side] = ta;
-		const double lift = ankleHeight_ + opt_.footContactLift;
+		// The target foot's local floor: its lowest height lately (rising
+		// at footFloorRise), never below the standing ankle height. A
+		// target whose stance foot does not reach the floor (a blended
+		// walk) still has its stance locked.
+		footFloor_[side] = first ? std::max(ta.y, ankleHeight_)
+					 : std::max(ankleHeight_, std::min(ta.y, footFloor_[side] + opt_.footFloorRise * dt_));
+		const double lift = footFloor_[side] + opt_.footContactLift;
 		if (locked_[side]) {
 			if (ta.y > lift || std::hypot(ta.x - lockAt_[side].x, ta.z - lockAt_[side].z) > opt_.footReleaseDistance)
 				locked_[side] = false;

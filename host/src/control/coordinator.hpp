@@ -33,8 +33,10 @@
 //     step;
 //  4. weights per part (Fig. 7; eq. 6 on the upper body, arms and head);
 //  5. the two controllers' accelerations, blended, integrated;
-//  6. feet in contact (near the floor and slow, in the avatar and in the
-//     blended target, and within footLockReach of each other) are locked
+//  6. feet in contact (near the floor - within footContactLift of the
+//     target foot's local floor, its lowest height lately and at least the
+//     standing ankle height - and slow, in the avatar and in the blended
+//     target, and within footLockReach of each other) are locked
 //     where the target foot stands, in position and orientation, and the
 //     leg is
 //     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
@@ -100,6 +102,7 @@ struct ControllerOptions {
 	double footContactSpeed = 0.3; // m/s, horizontal
 	double footReleaseDistance = 0.12; // m, target foot away from its lock
 	double footLockReach = 0.015; // m, avatar foot to target foot for a lock
+	double footFloorRise = 0.1;   // m/s, how fast a foot's local floor forgets a low
 	double speedSmoothing = 0.1; // s, low-pass of the eq. 6 speeds
 	double walkBlend = 0.3;      // s, walking weight ramps
 	bool playerRecovery = true;
@@ -201,6 +204,7 @@ private:
 	std::array<Quat, 2> lockRot_{};
 	Target lastCapture_;
 	std::array<Vec3, 2> prevTargetAnkle_{};
+	std::array<double, 2> footFloor_{};
 	bool haveTargetAnkle_ = false;
 	walk::WalkDetector detector_;
 	Vec3 walkRoot_{0.0};

@@ -56,10 +56,11 @@ void loadReactionIndex(const std::string &indexPath, MotionLibrary &library);
 std::vector<Impact> loadHits(const std::string &path);
 
 // The walking motion from the default example clips
-// (walk::defaultExampleNames()) in @cmuDir, for an avatar with this leg
-// length (legLength()). Throws io::InputError.
+// (walk::defaultExampleNames()) in @cmuDir, for the avatar's body (its leg
+// length in the walk module's convention: hip above ankle plus the toe
+// base's drop below the ankle). Throws io::InputError.
 std::unique_ptr<walk::WalkMotion> loadWalkMotion(const std::string &cmuDir, const std::string &jointMapPath,
-						 double avatarLegLength);
+						 const model::Skeleton &avatar);
 
 // Write @text to @path atomically (a temporary file in the same folder,
 // checked writes and close, then rename). Throws io::InputError.

@@ -698,3 +698,56 @@ TEST(ControlAcceptance, PlayerStepRecovers)
 		    table.c_str());
 	EXPECT_GT(recoveries, 0);
 }
+
+// Section 6.3 in the coordinator: walking in place (the scripted walker at
+// 110 steps/min) makes the avatar walk: the lower body follows the walking
+// motion (input weight 0), the avatar travels forward, and its feet are
+// locked while they stand (a locked foot does not slide).
+TEST(ControlWalking, WalksThroughTheWorld)
+{
+	fake::ScriptedPerformer perf(fake::Script::kWalk, tallBody());
+	MotionLibrary lib;
+	lib.walk = loadWalkMotion(data("motions/cmu"), data("jointmaps/cmu.json"), perf.skeleton());
+	AvatarController c(perf.skeleton(), lib);
+	Target t0;
+	t0.posture = perf.posture(0.0);
+	c.reset(0.0, t0);
+	double startedAt = -1.0, slide = 0.0, lowerAtFull = 1.0;
+	std::array<Vec3, 2> lockedAt{};
+	std::array<bool, 2> wasLocked{false, false};
+	int lockedSteps = 0;
+	Posture prev = t0.posture;
+	while (c.nextTime() < 6.0) {
+		const double t = c.nextTime();
+		Target in;
+		in.posture = perf.posture(t);
+		in.velocity = model::postureVelocity(prev, in.posture, c.dt());
+		prev = in.posture;
+		const AvatarStatus &s = c.step(in);
+		if (startedAt < 0 && s.walking)
+			startedAt = t;
+		if (s.walkBlend >= 1.0)
+			lowerAtFull = std::min(lowerAtFull, 1.0 - s.input[kPartLower]);
+		for (size_t side = 0; side < 2; ++side) {
+			const Vec3 foot = s.pose.position[side == 0 ? model::kLFoot : model::kRFoot];
+			if (s.footLocked[side] && !wasLocked[side])
+				lockedAt[side] = foot;
+			if (s.footLocked[side]) {
+				slide = std::max(slide, glm::length(foot - lockedAt[side]));
+				++lockedSteps;
+			}
+			wasLocked[side] = s.footLocked[side];
+		}
+	}
+	const AvatarStatus &end = c.status();
+	std::printf("walking: started at %.2f s, %.2f m travelled in 6 s, feet locked on %d foot-steps, "
+		    "largest slide while locked %.1f mm\n",
+		    startedAt, end.pose.position[model::kPelvis].z, lockedSteps, slide * 1e3);
+	ASSERT_GT(startedAt, 0.0);
+	EXPECT_LT(startedAt, 1.0);
+	EXPECT_TRUE(end.walking);
+	EXPECT_NEAR(lowerAtFull, 1.0, 1e-9); // the walk has the lower body alone
+	EXPECT_GT(end.pose.position[model::kPelvis].z, 4.0);
+	EXPECT_GT(lockedSteps, 100);
+	EXPECT_LT(slide, 0.002);
+}

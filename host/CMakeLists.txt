@@ -56,6 +56,10 @@ if(TARGET bench_solve)
 endif()
 
 doppel_add_benchmark(bench_physics SOURCES bench/bench_physics.cpp LIBS doppel::physics)
+doppel_add_benchmark(bench_walk SOURCES bench/bench_walk.cpp LIBS doppel::walk doppel::fake doppel::io)
+if(TARGET bench_walk)
+  target_compile_definitions(bench_walk PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()
 
 doppel_add_fuzzer(fuzz_bvh SOURCES fuzz/fuzz_bvh.cpp LIBS doppel::io
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/bvh)

@@ -73,6 +73,8 @@ Style drawStyle(uint64_t seed)
 	s.shift = u(0.005, 0.025);
 	s.rightFirst = u(0.0, 1.0) < 0.5;
 	s.noiseMm = u(0.5, 3.0);
+	// Drawn last so that the styles drawn before it stay as they were.
+	s.heelBack = u(0.12, 0.25);
 	return s;
 }
 
@@ -110,7 +112,8 @@ Take::Take(std::vector<Segment> segments, Style style, uint64_t seed)
 				}
 				if (at + length > p.segment.seconds)
 					break;
-				p.steps.push_back({at, length, lift, foot});
+				const bool back = seg.backwardAt >= 0.0 && at >= seg.backwardAt;
+				p.steps.push_back({at, length, lift, foot, back});
 				at += length;
 				foot = 1 - foot;
 			}
@@ -121,7 +124,7 @@ Take::Take(std::vector<Segment> segments, Style style, uint64_t seed)
 			}
 		}
 		if (seg.activity == Activity::kWalkInPlace)
-			yaw = seg.yaw;
+			yaw = seg.yaw; // the other activities keep the yaw they start with
 		t += p.segment.seconds;
 		placed_.push_back(std::move(p));
 	}
@@ -133,8 +136,16 @@ Posture Take::segmentPosture(const Placed &p, double t) const
 	const size_t index = static_cast<size_t>(&p - placed_.data());
 	const Segment &seg = p.segment;
 	const double tau = t - p.begin;
-	if (seg.activity != Activity::kWalkInPlace)
-		return scripts_[index].posture(std::max(0.0, tau) * seg.rate);
+	if (seg.activity != Activity::kWalkInPlace) {
+		// Facing where the performer was left facing (a walk that turned).
+		Posture m = scripts_[index].posture(std::max(0.0, tau) * seg.rate);
+		if (p.startYaw != 0.0) {
+			Quat h = glm::angleAxis(p.startYaw, Vec3(0.0, 1.0, 0.0));
+			m.rootPosition = h * m.rootPosition;
+			m.rootRotation = quatToRotvec(h * rotvecToQuat(m.rootRotation));
+		}
+		return m;
+	}
 	BodyTargets bt;
 	bt.root = Vec3(0.0, standY_, 0.0);
 	const double restZ = 0.04;
@@ -164,7 +175,7 @@ Posture Take::segmentPosture(const Placed &p, double t) const
 			double u = (tau - cur->start) / (style_.duty * cur->length);
 			double h = sin2(u);
 			bt.lift[cur->foot] = cur->lift * h;
-			bt.stride[cur->foot] = style_.kneeForward * h;
+			bt.stride[cur->foot] = (cur->back ? -style_.heelBack : style_.kneeForward) * h;
 			double us = (tau - cur->start) / cur->length;
 			// The pelvis dips while a foot is up (it never rises: the standing
 			// leg is already straight).
@@ -231,7 +242,8 @@ std::vector<Segment> mixedSegments(double seconds, uint64_t seed)
 
 std::vector<std::string> takeNames()
 {
-	return {"walk-1hz", "walk-1.5hz", "walk-2hz", "walk-3hz", "walk-turn", "walk-hesitant", "mixed"};
+	return {"walk-1hz", "walk-1.5hz", "walk-2hz", "walk-3hz", "walk-turn",
+		"walk-hesitant", "walk-backward", "walk-dropout", "mixed"};
 }
 
 std::optional<Take> namedTake(const std::string &name, uint64_t seed)
@@ -257,11 +269,23 @@ std::optional<Take> namedTake(const std::string &name, uint64_t seed)
 	else if (name == "walk-hesitant") {
 		segs = walk(1.5);
 		segs[1].hesitantStep = 4;
-	} else if (name == "mixed")
+	} else if (name == "walk-backward") {
+		segs = {{Activity::kIdle, 3.0}, {Activity::kWalkInPlace, 10.0, 1.5}, {Activity::kIdle, 3.0}};
+		segs[1].backwardAt = 4.0;
+	} else if (name == "walk-dropout") {
+		segs = walk(1.5);
+	} else if (name == "mixed") {
 		segs = mixedSegments(63.0, seed);
-	else
+	} else {
 		return std::nullopt;
-	return Take(std::move(segs), style, seed);
+	}
+	Take take(std::move(segs), style, seed);
+	if (name == "walk-dropout" && !take.walks().empty()) {
+		std::mt19937_64 rng(seed ^ 0x2545F4914F6CDD1Dull);
+		double at = take.walks()[0].start + std::uniform_real_distribution<double>(2.0, 3.5)(rng);
+		take.setBlackouts({{at, at + 0.150}});
+	}
+	return take;
 }
 
 } // namespace doppel::fake

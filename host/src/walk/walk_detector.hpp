@@ -3,7 +3,8 @@
 // tolerance the paper lacks (section 7).
 //
 // Input: one solved pose per frame (segment world transforms, the pose
-// solver's SolveResult::pose) at any rate from 30 to 250 Hz, in time order,
+// solver's SolveResult::pose) at a steady rate (tested at 60 - 240 Hz), in
+// time order,
 // optionally with the solver's per-segment confidence. The detector
 // differentiates the pelvis, ankle (foot segment origin) and wrist (hand
 // segment origin) positions itself and expresses the velocities in the
@@ -33,22 +34,25 @@
 // crossings, where every membership drops).
 //
 // Beyond the paper: a missed state does not stop the walk. The state may
-// skip ahead by up to two states (a step whose "down" or "up" went
-// unrecognised), and the walk ends only when
+// skip one (move on by two states when the later one scores above
+// skipThreshold: a "down" or an "up" went unrecognised), and the walk ends
+// only when
 //  - both feet have been still (speed below stillSpeed) for longer than
 //    the pauses between this player's steps (with a margin, bounded), or
 //  - no state has been recognised for missedStepPeriods of the current
 //    step period while the feet still move (a hesitant or noisy step),
-// and frames whose foot confidence is below minConfidence (a marker
-// dropout the solver is bridging) count for neither: the walk coasts at
-// its last cadence through them.
+// and frames whose foot or pelvis confidence is below minConfidence (a
+// marker dropout the solver is bridging) count for neither: the walk coasts
+// at its last cadence through them, for at most maxMissedSeconds.
 //
-// Outputs: cadence (steps per second) from the times between successive
-// "up" transitions; speed from the cadence (speedForCadence, a table of
-// how fast people walk and run at a step rate); turn rate from the pelvis
-// yaw relative to the screen direction (+Z), with a dead zone; the generic
-// time (0..1 over one stride, 0 = right foot strike) from the state and
-// the time spent in it, never running backwards.
+// Outputs: cadence (steps per second) from the state transitions of the
+// last two strides (up to up, down to down); speed from the cadence
+// (speedForCadence, matched to the walking motion's strides), negative for
+// the walking-backwards gesture (see DetectorOptions::backwardFootSpeed);
+// turn rate from the pelvis yaw relative to the screen direction (+Z),
+// with a dead zone; the generic time (0..1 over one stride, 0 = right foot
+// strike) from the state and the time spent in it, never running
+// backwards.
 //
 // Pure: no files, clocks or globals; identical input gives identical output.
 #pragma once
@@ -100,12 +104,12 @@ struct DetectorOptions {
 	// Start only (beyond eq. 8, so that the last steps of stepping around
 	// the area, a squat or a sway do not start a walk): the pelvis'
 	// horizontal speed over startPelvisSpan, the standing foot's height
-	// above its floor (footDown), the lifted foot's horizontal speed
-	// (footInPlace).
+	// above its floor (footDown), the lifted foot's forward velocity
+	// (footInPlace: travelling forwards is stepping, not walking in place).
 	Membership startPelvisStill{0.0, 0.25, 0};
 	double startPelvisSpan = 0.60;
 	Membership footDown{0.0, 0.06, 0};
-	Membership footInPlace{0.0, 1.0, 0};
+	Membership footInPlace{0.0, 1.0, -1}; // forward velocity: backwards is allowed
 	double floorLeak = 0.02;       // m/s: how fast a foot's floor estimate rises
 	double startThreshold = 0.5;   // full-body score that starts a walk
 	double startHoldSeconds = 0.05; // ... held this long
@@ -114,7 +118,7 @@ struct DetectorOptions {
 	double skipThreshold = 0.65;   // score that moves it on by two states (one was missed)
 	double minStateSeconds = 0.08; // wait after a transition before the next
 	// Stop rules (see the file comment).
-	double stillSpeed = 0.10;      // m/s, both feet below this = still
+	double stillSpeed = 0.10;      // m/s, both feet's speed below this = still
 	// ... for stillGain x the longest recent pause between this player's
 	// steps + stillMargin, within [stillSeconds, maxStillSeconds]. The
 	// pause estimate starts at initialPause and follows the pauses seen
@@ -126,9 +130,10 @@ struct DetectorOptions {
 	double initialPause = 0.30;
 	double missedStepPeriods = 2.5; // step periods without a recognised state
 	double maxMissedSeconds = 2.5;  // ... but never longer than this
-	double minConfidence = 0.5;     // solver confidence below which a foot is not seen
-	// Velocity estimate: central difference over this span, then a
-	// first-order low-pass with this time constant.
+	double minConfidence = 0.5;     // solver confidence below which a foot, the pelvis or a hand is not seen
+	// Velocity estimate: the newest position minus the one this span
+	// before, over the time between them, then a first-order low-pass with
+	// this time constant.
 	double velocitySpan = 0.08;
 	double velocityTau = 0.04;
 	// The pelvis' horizontal speed is its travel over this span: the
@@ -147,6 +152,14 @@ struct DetectorOptions {
 	// WalkMotion in use to keep them matched.
 	std::vector<std::array<double, 2>> speedForCadence{
 		{0.8, 0.67}, {1.0, 0.83}, {1.5, 1.25}, {2.0, 1.83}, {2.5, 2.95}, {2.8, 4.0}};
+	// Walking backwards (beyond the paper, which names it as hard): walking
+	// in place kicking the heels back. When the lifted foot's mean forward
+	// velocity over each of the last two "up" states is below
+	// -backwardFootSpeed the walk goes backwards (speed negative, scaled by
+	// backwardSpeedScale); above -forwardFootSpeed, forwards again.
+	double backwardFootSpeed = 0.12;
+	double forwardFootSpeed = 0.05;
+	double backwardSpeedScale = 0.6;
 	// Turn: the pelvis yaw (low-passed with yawTau) relative to +Z; beyond
 	// the dead zone, turn rate = turnGain * (|yaw| - deadZone), at most
 	// maxTurnRate. Positive = to the player's left (counter-clockwise seen
@@ -179,7 +192,8 @@ struct WalkStatus {
 	bool started = false;   // this update started a walk
 	bool stopped = false;   // this update ended one
 	bool coasting = false;  // walking on without recognising a state (missed step, dropout)
-	double speed = 0.0;     // m/s, forward along the avatar's heading
+	double speed = 0.0;     // m/s along the avatar's heading (negative: backwards)
+	bool backward = false;  // the gesture asks for walking backwards
 	double turn = 0.0;      // rad/s, + = left
 	double cadence = 0.0;   // steps per second (one step = one foot's lift and landing)
 	double genericTime = 0.0; // 0..1 over one stride, 0 = right foot strike
@@ -247,6 +261,12 @@ private:
 	std::vector<Transition> transitions_; // the last two strides' transitions
 	int quarter_ = 0;
 	double cadence_ = 0.0;
+	// Lifted foot's forward velocity summed over the current "up" state,
+	// and the means of the last two.
+	double upForwardSum_ = 0.0;
+	int upForwardCount_ = 0;
+	std::array<double, 2> upForward_{};
+	int upStates_ = 0;
 };
 
 } // namespace doppel::walk

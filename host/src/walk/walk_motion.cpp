@@ -52,28 +52,6 @@ Posture lerpPosture(const Posture &a, const Posture &b, double u)
 	return m;
 }
 
-// Weighted mean of rotations: the normalised sum of quaternions, each
-// flipped to the hemisphere of the first (q and -q are the same rotation).
-class RotationMean {
-public:
-	void add(const Vec3 &rv, double w)
-	{
-		Quat q = rotvecToQuat(rv);
-		if (!haveRef_) {
-			ref_ = q;
-			haveRef_ = true;
-		}
-		if (glm::dot(q, ref_) < 0.0)
-			q = -q;
-		sum_ = Quat(sum_.w + w * q.w, sum_.x + w * q.x, sum_.y + w * q.y, sum_.z + w * q.z);
-	}
-	Vec3 mean() const { return quatToRotvec(sum_); } // quatToRotvec normalises
-private:
-	Quat sum_{0.0, 0.0, 0.0, 0.0};
-	Quat ref_{1.0, 0.0, 0.0, 0.0};
-	bool haveRef_ = false;
-};
-
 } // namespace
 
 std::vector<std::string> defaultExampleNames()
@@ -146,6 +124,35 @@ std::array<std::vector<Contact>, 2> detectFootContacts(const Skeleton &skeleton,
 	return out;
 }
 
+Posture retargetPosture(const Posture &m, const Skeleton &from, const Skeleton &to)
+{
+	// The bone that gives each segment its direction: the child's offset,
+	// the tip for leaves, none for the pelvis and chest (several children).
+	static constexpr int kBoneChild[kSegmentCount] = {
+		-1, kChest, -1, -2, kLUpperArm, kLForearm, kLHand, -2, kRUpperArm, kRForearm, kRHand, -2,
+		kLShin, kLFoot, kLToe, -2, kRShin, kRFoot, kRToe, -2};
+	const Pose pf = forwardKinematics(from, m);
+	std::array<Quat, kSegmentCount> world;
+	for (int s = 0; s < kSegmentCount; ++s) {
+		Vec3 a(0.0), b(0.0); // the bone in @to, in @from (segment frames)
+		if (kBoneChild[s] >= 0) {
+			a = to.offset[kBoneChild[s]];
+			b = from.offset[kBoneChild[s]];
+		} else if (kBoneChild[s] == -2) {
+			a = to.tip[s];
+			b = from.tip[s];
+		}
+		Quat c(1.0, 0.0, 0.0, 0.0);
+		if (glm::length(a) > 1e-9 && glm::length(b) > 1e-9)
+			c = rotationBetween(glm::normalize(a), glm::normalize(b));
+		world[s] = pf.rotation[s] * c;
+	}
+	Posture out = m;
+	for (int s = 1; s < kSegmentCount; ++s)
+		out.joints[jointOfSegment(s)] = quatToRotvec(glm::conjugate(world[segmentParent(s)]) * world[s]);
+	return out;
+}
+
 RootMotion rootMotion(double heading, double speed, double turn, double dt)
 {
 	RootMotion r;
@@ -173,8 +180,22 @@ Posture placeInWorld(const Posture &local, const Vec3 &root, double heading)
 
 WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options) : options_(options)
 {
-	legLength_ = options_.avatarLegLength > 0.0 ? options_.avatarLegLength
-						     : standingLegLength(makeSkeleton(Proportions{}));
+	{
+		Skeleton av = options_.avatar ? *options_.avatar : makeSkeleton(Proportions{});
+		const double own = standingLegLength(av);
+		const double scale = !options_.avatar && options_.avatarLegLength > 0.0 && own > 0.0
+					     ? options_.avatarLegLength / own
+					     : 1.0;
+		legLength_ = own * scale;
+		for (int k = 0; k < kSegmentCount; ++k) {
+			av.offset[k] *= scale;
+			av.tip[k] *= scale;
+		}
+		avatar_ = av;
+		avatarHips_ = {av.offset[kLThigh], av.offset[kRThigh]};
+		if (!(legLength_ > 0.1) || !std::isfinite(legLength_))
+			throw std::invalid_argument("walk: avatar: skeleton has no legs");
+	}
 	for (ExampleClip &clip : clips) {
 		if (clip.frames.size() < 2)
 			fail(clip.name, "fewer than 2 frames");
@@ -249,7 +270,6 @@ WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options
 		const Cycle cyc = *best;
 		const double dur = cyc.e - cyc.b;
 		Example ex;
-		ex.frameTime = dt;
 		ex.info.name = clip.name;
 		ex.info.firstFoot = cyc.foot;
 		ex.info.cycleBegin = cyc.b;
@@ -288,10 +308,15 @@ WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options
 		auto localAt = [&](double u) {
 			double t = u < 0.5 ? cyc.b + (cyc.m - cyc.b) * (u / 0.5) : cyc.m + (cyc.e - cyc.m) * ((u - 0.5) / 0.5);
 			Posture m = frameAt(t);
+			m.joints = retargetPosture(m, clip.skeleton, avatar_).joints;
 			Quat hInv = glm::conjugate(yawQuat(heading(u)));
 			Vec3 lin = cyc.p0 + (cyc.p1 - cyc.p0) * u;
 			Vec3 off = hInv * Vec3(m.rootPosition.x - lin.x, 0.0, m.rootPosition.z - lin.z);
-			m.rootPosition = Vec3(off.x, m.rootPosition.y / leg, off.z);
+			// The hip joints' mean height: the pelvis stands on them.
+			const Quat pelvis = rotvecToQuat(m.rootRotation);
+			const double hipY = m.rootPosition.y + 0.5 * ((pelvis * clip.skeleton.offset[kLThigh]).y +
+								      (pelvis * clip.skeleton.offset[kRThigh]).y);
+			m.rootPosition = Vec3(off.x * legLength_ / leg, hipY / leg, off.z * legLength_ / leg);
 			m.rootRotation = quatToRotvec(hInv * rotvecToQuat(m.rootRotation));
 			return m;
 		};
@@ -312,7 +337,14 @@ WalkMotion::WalkMotion(std::vector<ExampleClip> clips, WalkMotionOptions options
 			local.push_back(m);
 		}
 		local.pop_back(); // g = 1 is g = 0 again
-		ex.frames = std::move(local);
+		for (const Posture &m : local) {
+			ex.rootPosition.push_back(m.rootPosition);
+			std::array<Quat, kJointCount + 1> q;
+			q[0] = rotvecToQuat(m.rootRotation);
+			for (int j = 0; j < kJointCount; ++j)
+				q[1 + j] = rotvecToQuat(m.joints[j]);
+			ex.rotation.push_back(q);
+		}
 		examples_.push_back(std::move(ex));
 	}
 	for (int i = 0; i < static_cast<int>(examples_.size()); ++i) {
@@ -357,16 +389,6 @@ double WalkMotion::speedForCadence(double stepsPerSecond) const
 	return 0.5 * (lo + hi);
 }
 
-Posture WalkMotion::at(const Example &e, double g) const
-{
-	const int n = static_cast<int>(e.frames.size());
-	double f = g * n;
-	int i = static_cast<int>(std::floor(f));
-	double u = f - i;
-	i = ((i % n) + n) % n;
-	return lerpPosture(e.frames[i], e.frames[(i + 1) % n], u);
-}
-
 std::vector<double> WalkMotion::blendWeights(double speed, double turn) const
 {
 	std::vector<double> w(examples_.size(), 0.0);
@@ -407,28 +429,53 @@ WalkSample WalkMotion::sample(double genericTime, double speed, double turn) con
 {
 	WalkSample out;
 	double g = std::isfinite(genericTime) ? genericTime - std::floor(genericTime) : 0.0;
+	// Backwards: the walk at that speed played in reverse.
+	if (speed < 0.0) {
+		speed = -speed;
+		g = g > 0.0 ? 1.0 - g : 0.0;
+	}
 	out.weights = blendWeights(speed, turn);
-	RotationMean root;
-	std::array<RotationMean, kJointCount> joints;
+	// One weighted sum over the examples and the two stored frames around g
+	// (linear interpolation between frames 1/120 s apart), quaternions
+	// flipped to the first one's hemisphere, then normalised: a
+	// weighted mean of the rotations.
+	std::array<Quat, kJointCount + 1> sum;
+	sum.fill(Quat(0.0, 0.0, 0.0, 0.0));
+	const std::array<Quat, kJointCount + 1> *ref = nullptr;
 	Vec3 pos(0.0);
 	for (size_t k = 0; k < examples_.size(); ++k) {
-		double w = out.weights[k];
+		const double w = out.weights[k];
 		if (w <= 0.0)
 			continue;
 		const Example &e = examples_[k];
-		Posture m = at(e, g);
-		pos += w * m.rootPosition;
-		root.add(m.rootRotation, w);
-		for (int j = 0; j < kJointCount; ++j)
-			joints[j].add(m.joints[j], w);
+		const int n = static_cast<int>(e.rotation.size());
+		const double f = g * n;
+		const int i0 = std::min(static_cast<int>(f), n - 1), i1 = (i0 + 1) % n;
+		const double u = f - i0;
+		for (int side = 0; side < 2; ++side) {
+			const int i = side == 0 ? i0 : i1;
+			const double wi = w * (side == 0 ? 1.0 - u : u);
+			if (wi <= 0.0)
+				continue;
+			if (!ref)
+				ref = &e.rotation[i];
+			pos += wi * e.rootPosition[i];
+			for (int j = 0; j <= kJointCount; ++j) {
+				const Quat &q = e.rotation[i][j];
+				const double s = glm::dot(q, (*ref)[j]) < 0.0 ? -wi : wi;
+				sum[j] = Quat(sum[j].w + s * q.w, sum[j].x + s * q.x, sum[j].y + s * q.y, sum[j].z + s * q.z);
+			}
+		}
 		out.stridePeriod += w * (e.info.cycleEnd - e.info.cycleBegin);
 		if (e.info.running)
 			out.runWeight += w;
 	}
-	out.posture.rootPosition = Vec3(pos.x, pos.y * legLength_, pos.z);
-	out.posture.rootRotation = root.mean();
+	const Quat pelvis = glm::normalize(sum[0]);
+	const double hipDrop = 0.5 * ((pelvis * avatarHips_[0]).y + (pelvis * avatarHips_[1]).y);
+	out.posture.rootPosition = Vec3(pos.x, pos.y * legLength_ - hipDrop, pos.z);
+	out.posture.rootRotation = quatToRotvec(pelvis);
 	for (int j = 0; j < kJointCount; ++j)
-		out.posture.joints[j] = joints[j].mean();
+		out.posture.joints[j] = quatToRotvec(sum[1 + j]);
 	return out;
 }
 

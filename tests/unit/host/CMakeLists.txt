@@ -26,3 +26,4 @@ add_test(NAME host_doppel_host_cli_test
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/host_cli_test.sh $<TARGET_FILE_DIR:doppel-host>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(host_doppel_host_cli_test PROPERTIES TIMEOUT 120 LABELS host)
+doppel_add_gtest(host_walk_test SOURCES walk_test.cpp LIBS doppel::walk doppel::fake doppel::io LABELS host)

@@ -133,6 +133,8 @@ const BalanceState &BalanceTracker::update(const Pose &pose, double dt)
 	const double unit = 1.0 / leg_;
 	s.key[0] = static_cast<float>(x.x * unit);
 	s.key[1] = static_cast<float>(x.z * unit);
+	const Vec3 c = toHeadingFrame(s.heading, s.com - Vec3(ankles.x, 0.0, ankles.z));
+	s.comKey = {static_cast<float>(c.x * unit), static_cast<float>(c.z * unit)};
 	for (size_t j = 0; j < 5; ++j) {
 		Vec3 r = toHeadingFrame(s.heading, rel[j]);
 		Vec3 v = have_ && dt > 0.0 ? (r - prevRel_[j]) / dt : Vec3(0.0);

@@ -154,6 +154,7 @@ void AvatarController::impact(const Impact &hit)
 		avatarRefHeading_ = headingOf(a.rotation[kPelvis]);
 		inputRefHeading_ = headingOf(in.rotation[kPelvis]);
 		inputRefSupport_ = playerSupport(in);
+		comRef_ = status_.balance.comKey;
 	}
 }
 
@@ -238,7 +239,10 @@ void AvatarController::updateReaction(double t, const Target &capture)
 				r_.bestTime = status_.t;
 			}
 			if (t - r_.searchStart >= opt_.searchWindow) {
-				const int found = lib_.index.nearest(r_.best.key);
+				BalanceKey query = r_.best.key;
+				query[0] -= comRef_[0];
+				query[1] -= comRef_[1];
+				const int found = lib_.index.nearest(query);
 				// A clip that recovers without a step says this impact is
 				// recovered in the active control phase: type (a) goes on
 				// without a reactive motion (section 5: (a) uses none).
@@ -353,8 +357,17 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 					 : std::max(ankleHeight_, std::min(ta.y, footFloor_[side] + opt_.footFloorRise * dt_));
 		const double lift = footFloor_[side] + opt_.footContactLift;
 		if (locked_[side]) {
-			if (ta.y > lift || std::hypot(ta.x - lockAt_[side].x, ta.z - lockAt_[side].z) > opt_.footReleaseDistance)
+			if (ta.y > lift || glm::length(ta - lockAt_[side]) > opt_.footReleaseDistance) {
 				locked_[side] = false;
+			} else if (!status_.walking) {
+				// A lock taken while the target was still blending creeps
+				// to where the target foot now stands (at footCreep), so
+				// the leg ends on the target's angles.
+				const Vec3 off = ta - lockAt_[side];
+				const double len = glm::length(off), step = opt_.footCreep * dt_;
+				lockAt_[side] += len > step ? off * (step / len) : off;
+				lockRot_[side] = glm::slerp(lockRot_[side], tp.rotation[ft], std::min(1.0, 4.0 * dt_));
+			}
 		} else if (!first && a.y < lift && ta.y < lift && std::hypot(tv.x, tv.z) < opt_.footContactSpeed &&
 			   glm::length(a - ta) < opt_.footLockReach) {
 			// Lock where the target foot stands, so that the leg ends up
@@ -368,7 +381,9 @@ void AvatarController::lockFeet(const Posture &target, const Posture &before)
 			continue;
 		solve::TwoBoneChain chain{skel_.offset[sh], skel_.offset[ft], Vec3(0.0, 0.0, -1.0), 2.6};
 		const Vec3 hip = pose.position[th];
-		const Vec3 pole = pose.position[sh] - 0.5 * (hip + a);
+		// The knee points where the target's knee points, so the leg
+		// converges on the target's swivel instead of keeping its own.
+		const Vec3 pole = tp.position[sh] - 0.5 * (tp.position[th] + tp.position[ft]);
 		const solve::TwoBoneResult res = solve::solveTwoBone(chain, hip, lockAt_[side], pole);
 		if (!res.reached) {
 			locked_[side] = false;

@@ -37,7 +37,9 @@
 //     target foot's local floor, its lowest height lately and at least the
 //     standing ankle height - and slow, in the avatar and in the blended
 //     target, and within footLockReach of each other) are locked
-//     where the target foot stands, in position and orientation, and the
+//     where the target foot stands, in position and orientation (then
+//     creeping after the target foot at footCreep, so a lock taken while
+//     blending does not keep the leg off the target's angles), and the
 //     leg is
 //     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
 //     the leg's joint velocities follow the correction;
@@ -100,8 +102,9 @@ struct ControllerOptions {
 	double contactHeight = 0.05; // m, support polygon
 	double footContactLift = 0.03; // m above the standing ankle height
 	double footContactSpeed = 0.3; // m/s, horizontal
-	double footReleaseDistance = 0.12; // m, target foot away from its lock
+	double footReleaseDistance = 0.04; // m, target foot away from its lock (3D)
 	double footLockReach = 0.015; // m, avatar foot to target foot for a lock
+	double footCreep = 0.03;      // m/s, a locked foot's creep to its target
 	double footFloorRise = 0.1;   // m/s, how fast a foot's local floor forgets a low
 	double speedSmoothing = 0.1; // s, low-pass of the eq. 6 speeds
 	double walkBlend = 0.3;      // s, walking weight ramps
@@ -214,6 +217,7 @@ private:
 	Vec3 avatarRef_{0.0}, inputRef_{0.0};
 	double avatarRefHeading_ = 0.0, inputRefHeading_ = 0.0;
 	std::vector<Point2> inputRefSupport_;
+	std::array<float, 2> comRef_{}; // BalanceState::comKey at the impact
 };
 
 } // namespace doppel::control

@@ -245,19 +245,13 @@ std::vector<Impact> loadHits(const std::string &path)
 std::unique_ptr<walk::WalkMotion> loadWalkMotion(const std::string &cmuDir, const std::string &jointMapPath,
 						 const model::Skeleton &avatar)
 {
-	// walk_motion.cpp scales the pelvis height by this length; control's
-	// legLength() (hip over the soles) is 3-4 cm longer and would lift
-	// the walking feet off the floor.
-	const double avatarLegLength = glm::length(avatar.offset[model::kLShin]) +
-				       glm::length(avatar.offset[model::kLFoot]) +
-				       std::max(0.0, -avatar.offset[model::kLToe].y);
 	std::vector<walk::ExampleClip> clips;
 	for (const std::string &name : walk::defaultExampleNames()) {
 		MotionClip c = loadMappedClip(cmuDir + "/" + name + ".bvh", jointMapPath);
 		clips.push_back(walk::ExampleClip{c.name, c.frameTime, c.skeleton, std::move(c.frames)});
 	}
 	walk::WalkMotionOptions mo;
-	mo.avatarLegLength = avatarLegLength;
+	mo.avatar = avatar; // retargeted to the avatar's bones, hips on its hip joints
 	try {
 		return std::make_unique<walk::WalkMotion>(std::move(clips), mo);
 	} catch (const std::invalid_argument &e) {

@@ -56,9 +56,8 @@ void loadReactionIndex(const std::string &indexPath, MotionLibrary &library);
 std::vector<Impact> loadHits(const std::string &path);
 
 // The walking motion from the default example clips
-// (walk::defaultExampleNames()) in @cmuDir, for the avatar's body (its leg
-// length in the walk module's convention: hip above ankle plus the toe
-// base's drop below the ankle). Throws io::InputError.
+// (walk::defaultExampleNames()) in @cmuDir, retargeted to the avatar's
+// skeleton (walk::WalkMotionOptions::avatar). Throws io::InputError.
 std::unique_ptr<walk::WalkMotion> loadWalkMotion(const std::string &cmuDir, const std::string &jointMapPath,
 						 const model::Skeleton &avatar);
 

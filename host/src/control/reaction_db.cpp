@@ -67,6 +67,8 @@ void analyzeReaction(ReactionClip &clip, double impactTime)
 			best = i;
 	k.key = static_cast<double>(best) * h;
 	clip.key = bal[best].key;
+	clip.key[0] -= bal[fi].comKey[0];
+	clip.key[1] -= bal[fi].comKey[1];
 
 	std::vector<Pose> poses;
 	poses.reserve(n);

@@ -24,6 +24,7 @@
 #include "walk/walk_detector.hpp"
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
+#include "fake/takes.hpp"
 #include "io/input_error.hpp"
 #include "io/marker_jsonl.hpp"
 #include "io/marker_set_file.hpp"
@@ -45,12 +46,15 @@ const char *kHelp =
 	"  --markerset FILE     marker set (default data/markersets/booth13.json)\n"
 	"  --input SRC          marker JSONL file, or fake:SCENARIO with a scripted\n"
 	"                       performer (idle, sway, punches, walk, turn, squat, step,\n"
-	"                       arms) through marker synthesis\n"
+	"                       arms) or a seeded take (walk-1hz, walk-1.5hz, walk-2hz,\n"
+	"                       walk-3hz, walk-turn, walk-hesitant, walk-backward,\n"
+	"                       walk-dropout, mixed: host/src/fake/takes.hpp; its own\n"
+	"                       length, noise and dropouts) through marker synthesis\n"
 	"  --hits FILE          scripted hits, JSONL {\"t\",\"segment\",\"direction\",\"impulse\"}\n"
 	"  --seed N             opponent's random choices and fake marker noise (default 1)\n"
 	"  --log-json FILE      evaluation log, JSONL (written atomically)\n"
-	"  --seconds S          fake: length (default 10)\n"
-	"  --noise-mm S         fake: marker noise sigma (default 1)\n"
+	"  --seconds S          fake scripted performers: length (default 10)\n"
+	"  --noise-mm S         fake scripted performers: marker noise sigma (default 1)\n"
 	"  --calib-seconds S    performer calibration window (default 2)\n"
 	"  --height M           prior stature (default 1.70)\n"
 	"  --rate HZ            controller rate, 100 .. 1000 (default 100)\n"
@@ -318,23 +322,35 @@ Solved solveInput(const std::string &input, const solve::MarkerSet &set, const s
 	if (input.rfind("fake:", 0) == 0) {
 		const std::string name = input.substr(5);
 		auto script = fake::scriptFromName(name);
-		if (!script) {
+		std::optional<fake::Take> take;
+		if (!script)
+			take = fake::namedTake(name, seed);
+		if (!script && !take) {
 			std::string all;
 			for (const auto &n : fake::scriptNames())
 				all += (all.empty() ? "" : ", ") + n;
+			for (const auto &n : fake::takeNames())
+				all += ", " + n;
 			throw io::InputError("--input: '" + name + "' is not a scenario (" + all + ")");
 		}
 		fake::ScriptOptions sc;
-		fake::ScriptedPerformer perf(*script, sc);
+		fake::ScriptedPerformer perf(script ? *script : fake::Script::kIdle, sc);
 		fake::SynthOptions syn;
 		syn.noiseMm = noiseMm;
 		syn.seed = seed;
+		if (take) { // a take brings its body, noise, length and dropouts
+			syn.noiseMm = take->style().noiseMm;
+			syn.blackouts = take->blackouts();
+			seconds = take->duration();
+		}
 		fake::MarkerSynth synth(set, syn);
 		const double fps = 100.0;
 		const int n = std::max(1, static_cast<int>(seconds * fps));
 		for (int i = 0; i < n; ++i) {
 			const double t = i / fps;
-			frames.push_back(synth.frame(model::forwardKinematics(perf.skeleton(), perf.posture(t)), i, t));
+			const model::Pose pose = take ? model::forwardKinematics(take->skeleton(), take->posture(t))
+						      : model::forwardKinematics(perf.skeleton(), perf.posture(t));
+			frames.push_back(synth.frame(pose, i, t));
 		}
 	} else {
 		std::ifstream in = io::openInputFile(input);

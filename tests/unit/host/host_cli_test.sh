@@ -91,4 +91,10 @@ check "log fields" sh -c "head -1 '$tmp/d1.jsonl' | grep -q '\"walk\":{\"state\"
 # Walking in place moves the avatar through the world.
 check "walk in place" "$host" --headless --input fake:walk --seconds 6 --no-opponent --quiet --log-json "$tmp/w.jsonl"
 check "... walks and travels" sh -c "grep -q '\"walking\":true' '$tmp/w.jsonl' && tail -1 '$tmp/w.jsonl' | grep -q '\"root\":\\[[-0-9.]*,[0-9.]*,[3-9]\\.'"
+# A seeded take through the pipeline: the 150 ms marker dropout mid-walk does
+# not stop the walk (one walking stretch), and it ends after the gesture.
+check "take walk-dropout" "$host" --headless --input fake:walk-dropout --seed 5 --no-opponent --quiet --log-json "$tmp/wd.jsonl"
+starts=$(grep -o '"walking":[a-z]*' "$tmp/wd.jsonl" | uniq | grep -c true)
+[ "$starts" = 1 ] && echo "ok   walk-dropout: one walking stretch" || { echo "FAIL walk-dropout: $starts walking stretches"; fail=1; }
+check "... and it stops" sh -c "tail -1 '$tmp/wd.jsonl' | grep -q '\"walking\":false'"
 exit $fail

@@ -9,40 +9,40 @@
 //     moved when the avatar comes back from a reaction somewhere else, so
 //     that the player is tracked from where the avatar stands);
 //  2. runs the reaction state machine: after an impact, type (a) weights
-//     (section 5.2: the impact is first assumed small); when the XcoM leaves
-//     the support polygon within type (a)'s phase 1, the balance state is
-//     watched for searchWindow more seconds and the one with the largest
-//     balance value is the search key (eq. 5) into the reaction database;
-//     the clip found gives type (b) (outcome step) or (c) (fall); a
-//     "recover" clip (no protective step) means the impact is recovered in
-//     the active control phase, so type (a) goes on without a clip;
-//     a clip is placed where the avatar stands and timed so that its key frame is
-//     the moment of that balance state. After a type (c) clip the stand-up
-//     clip is played (section 5.4), then the input is tracked again;
+//     (section 5.2: the impact is first assumed small); when the XcoM
+//     leaves the support polygon within type (a)'s phase 1, the balance
+//     state is watched for searchWindow more seconds and the one with the
+//     largest balance value is the search key (eq. 5) into the reaction
+//     database. The clip found gives type (b) (outcome step) or (c) (fall);
+//     a "recover" clip (no protective step) means the impact is recovered
+//     in the active control phase, so type (a) goes on without a clip. A
+//     clip is placed where the avatar stands and timed so that its key
+//     frame is the moment of that balance state. After a type (c) clip the
+//     stand-up clip is played (section 5.4), then the input is tracked
+//     again;
 //  3. player recovery (beyond the paper, section 7's future work): during
-//     phases 1-2 of a type (c) reaction, if the player's own base of
-//     support, placed under the avatar (feet relative to the pelvis on the
-//     floor, in the heading frame), contains the XcoM the avatar had when
-//     its balance was judged lost (the search key's state: Hof's capture
-//     point, where a step stops an inverted pendulum) for
-//     recoveryHold seconds while the base the player stood on at the
-//     impact does not (the player's own step made the difference), the
-//     fall becomes a recovery: the reaction goes on as type (b), blending
-//     back to the input over `blend` seconds from there, and the input's
-//     lower body weight is raised to 1 so the avatar takes the player's
-//     step;
+//     phases 1-2 of a type (c) reaction, if the player's base of support
+//     (relative to where the player's ankles stood at the impact, in the
+//     player's heading frame) contains the XcoM the avatar had when its
+//     balance was judged lost (relative to where the avatar's ankles
+//     stood, in its heading frame: Hof's capture point, where a step stops
+//     an inverted pendulum) for recoveryHold seconds, while the base the
+//     player stood on at the impact does not (the player's own step made
+//     the difference), the fall becomes a recovery: the reaction goes on
+//     as type (b), blending back to the input over `blend` seconds from
+//     there, and the input's lower body weight is raised to 1 so the
+//     avatar takes the player's step;
 //  4. weights per part (Fig. 7; eq. 6 on the upper body, arms and head);
 //  5. the two controllers' accelerations, blended, integrated;
-//  6. feet in contact (near the floor - within footContactLift of the
-//     target foot's local floor, its lowest height lately and at least the
-//     standing ankle height - and slow, in the avatar and in the blended
-//     target, and within footLockReach of each other) are locked
-//     where the target foot stands, in position and orientation (then
-//     creeping after the target foot at footCreep, so a lock taken while
-//     blending does not keep the leg off the target's angles), and the
-//     leg is
-//     corrected by two-bone IK (solve::solveTwoBone) so they do not slide;
-//     the leg's joint velocities follow the correction;
+//  6. feet in contact - near the floor (within footContactLift of the
+//     target foot's local floor: its lowest height lately, at least the
+//     standing ankle height) and slow, in the avatar and in the blended
+//     target, and within footLockReach of each other - are locked where
+//     the target foot stands, in position and orientation, and the leg is
+//     corrected by two-bone IK (solve::solveTwoBone) so the foot does not
+//     slide; the leg's joint velocities follow the correction. Out of a
+//     walk a lock creeps after its target foot at footCreep, so a lock
+//     taken while blending does not keep the leg off the target's angles;
 //  7. the balance state (XcoM, support polygon, key) of the new pose.
 // Walking (section 6, when the library has a walking motion): the
 // walk::WalkDetector watches the input (capture frame); while it says

@@ -484,12 +484,17 @@ int main(int argc, char **argv)
 		feed(t0);
 		avatar.reset(t0, buffer.sample(t0));
 		std::unique_ptr<control::Opponent> opponent;
+		std::unique_ptr<walk::WalkMotion> opponentWalk;
 		if (boxing) {
+			if (!args.has("--no-walk"))
+				opponentWalk = control::loadWalkMotion(motions + "/cmu", cli::dataPath("jointmaps/cmu.json"),
+								       boxing->skeleton);
 			control::OpponentOptions oo;
 			oo.seed = static_cast<uint64_t>(seed);
 			oo.start = model::Vec3(0.0, 0.0, in.postures.front().rootPosition.z + 2.5);
 			try {
-				opponent = std::make_unique<control::Opponent>(*boxing, boxing->skeleton, oo);
+				opponent = std::make_unique<control::Opponent>(*boxing, boxing->skeleton, oo,
+									       opponentWalk.get());
 			} catch (const std::invalid_argument &e) {
 				throw io::InputError(boxing->name + ": " + e.what());
 			}

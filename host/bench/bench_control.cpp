@@ -22,6 +22,7 @@ const std::string kData = DOPPEL_DATA_DIR;
 struct Fixture {
 	MotionLibrary lib;
 	MotionClip boxing;
+	std::unique_ptr<walk::WalkMotion> opponentWalk;
 	std::vector<Posture> punches, walking;
 };
 
@@ -32,6 +33,7 @@ Fixture &fixture()
 		const std::string map = kData + "/jointmaps/cmu.json";
 		x->boxing = loadMappedClip(kData + "/motions/cmu/13_18.bvh", map);
 		x->lib.setStandUp(loadMappedClip(kData + "/motions/cmu/140_03.bvh", map));
+		x->opponentWalk = loadWalkMotion(kData + "/motions/cmu", map, x->boxing.skeleton);
 		fake::ScriptedPerformer perf(fake::Script::kPunches, {});
 		x->lib.walk = loadWalkMotion(kData + "/motions/cmu", map, perf.skeleton());
 		fake::ScriptedPerformer walker(fake::Script::kWalk, {});
@@ -50,7 +52,7 @@ void controllerStep(benchmark::State &state, bool walking)
 	const std::vector<Posture> &input = walking ? f.walking : f.punches;
 	fake::ScriptedPerformer perf(fake::Script::kPunches, {});
 	AvatarController avatar(perf.skeleton(), f.lib);
-	Opponent opponent(f.boxing, f.boxing.skeleton, {});
+	Opponent opponent(f.boxing, f.boxing.skeleton, {}, f.opponentWalk.get());
 	Target t;
 	t.posture = input[0];
 	avatar.reset(0.0, t);

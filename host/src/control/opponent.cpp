@@ -63,9 +63,10 @@ std::vector<AttackWindow> findAttacks(const MotionClip &clip, double attackSpeed
 	return out;
 }
 
-Opponent::Opponent(const MotionClip &clip, const Skeleton &skel, OpponentOptions options)
+Opponent::Opponent(const MotionClip &clip, const Skeleton &skel, OpponentOptions options,
+		   const walk::WalkMotion *walk)
 	: clip_(clip), skel_(skel), options_(options), attacks_(findAttacks(clip, options.attackSpeed)),
-	  rng_(options.seed)
+	  rng_(options.seed), walk_(walk)
 {
 	if (attacks_.empty())
 		throw std::invalid_argument("clip '" + clip.name + "' has no attack (no hand faster than " +
@@ -80,6 +81,8 @@ Opponent::Opponent(const MotionClip &clip, const Skeleton &skel, OpponentOptions
 	place_.scale = legLength(skel_) / legLength(clip_.skeleton);
 	state_.posture = place_.apply(first);
 	pose_ = forwardKinematics(skel_, state_.posture);
+	walkRoot_ = floor_;
+	walkHeading_ = yaw_;
 	modeEnd_ = 0.0;
 }
 
@@ -107,6 +110,9 @@ void Opponent::startMode(Mode m, double t, const Pose &avatarPose)
 	case Mode::kApproach:
 		clipStart_ = guard_.start;
 		modeEnd_ = t + 1e9; // until in range
+		walkRoot_ = floor_;
+		walkHeading_ = headingOf(pose_.rotation[kPelvis]);
+		haveWalkPrev_ = false;
 		break;
 	}
 	Posture c = clip_.posture(clipStart_);
@@ -138,10 +144,28 @@ std::optional<Impact> Opponent::step(double t, double dt, const Skeleton &avatar
 		yaw_ += dyaw;
 		place_.yaw += dyaw;
 	}
-	Target target = clip_.sample(clipT);
-	if (mode_ != Mode::kAttack) // ping-pong: the sampled velocity may run backwards
-		target.velocity = Posture{};
-	target = place_.apply(target);
+	Target target;
+	if (mode_ == Mode::kApproach && walk_ && dist > options_.attackRange) {
+		// Walk towards the avatar (the walking motion, section 6.1),
+		// steering to face it.
+		const double want = std::atan2(toAvatar.x, toAvatar.z);
+		const double turn = std::clamp(2.0 * std::remainder(want - walkHeading_, 2.0 * M_PI), -1.2, 1.2);
+		const double speed = options_.walkSpeed;
+		const walk::RootMotion rm = walk::rootMotion(walkHeading_, speed, turn, dt);
+		walkRoot_ += rm.displacement;
+		walkHeading_ += rm.headingChange;
+		const walk::WalkSample ws = walk_->sample(walkTime_, speed, turn);
+		walkTime_ = std::fmod(walkTime_ + dt / std::max(0.2, ws.stridePeriod), 1.0);
+		target.posture = walk::placeInWorld(ws.posture, walkRoot_, walkHeading_);
+		target.velocity = haveWalkPrev_ ? model::postureVelocity(walkPrev_, target.posture, dt) : Posture{};
+		walkPrev_ = target.posture;
+		haveWalkPrev_ = true;
+	} else {
+		target = clip_.sample(clipT);
+		if (mode_ != Mode::kAttack) // ping-pong: the sampled velocity may run backwards
+			target.velocity = Posture{};
+		target = place_.apply(target);
+	}
 	integrate(state_, trackingAcceleration(state_, target, options_.gains), dt);
 	pose_ = forwardKinematics(skel_, state_.posture);
 

@@ -12,8 +12,9 @@
 // [peak - 0.45 s, peak + 0.35 s]. The first second of the clip before the
 // first window is the guard it plays while approaching and waiting.
 //
-// Behaviour: approach (guard, moving towards the avatar at walkSpeed
-// while farther than attackRange), attack (a random window, standing,
+// Behaviour: approach (walking towards the avatar at walkSpeed with the
+// walking motion, or gliding in its guard without one, while farther than
+// attackRange), attack (a random window, standing,
 // facing the avatar), wait (guard, pauseMin .. pauseMax s, random), then
 // again. Random choices use std::mt19937_64 (its sequence is fixed by the
 // standard) with plain modulo arithmetic, so a seed gives the same choices
@@ -28,6 +29,7 @@
 #include "control/impact.hpp"
 #include "control/motion_clip.hpp"
 #include "physics/collision.hpp"
+#include "walk/walk_motion.hpp"
 
 namespace doppel::control {
 
@@ -55,7 +57,11 @@ public:
 	enum class Mode { kApproach, kAttack, kWait };
 	// @clip is borrowed and must outlive the opponent; @skel is its body.
 	// Throws std::invalid_argument when the clip has no attack window.
-	Opponent(const MotionClip &clip, const model::Skeleton &skel, OpponentOptions options);
+	// @walk (borrowed, may be null): a walking motion for the opponent's
+	// body; with it the opponent walks when it approaches, else it glides
+	// in its guard.
+	Opponent(const MotionClip &clip, const model::Skeleton &skel, OpponentOptions options,
+		 const walk::WalkMotion *walk = nullptr);
 
 	// Advance by dt towards the avatar at @avatarPose; returns the hit it
 	// lands on the avatar this step, if any.
@@ -90,6 +96,11 @@ private:
 	model::Pose pose_, prevPose_, prevAvatar_;
 	bool havePrev_ = false, havePrevAvatar_ = false;
 	std::vector<physics::Contact> contacts_;
+	const walk::WalkMotion *walk_ = nullptr;
+	Vec3 walkRoot_{0.0};
+	double walkHeading_ = 0.0, walkTime_ = 0.0;
+	Posture walkPrev_;
+	bool haveWalkPrev_ = false;
 };
 
 } // namespace doppel::control

@@ -454,10 +454,11 @@ TEST(ControlOpponent, ApproachesAndHits)
 	auto attacks = findAttacks(box, 3.0);
 	EXPECT_GE(attacks.size(), 3u);
 	fake::ScriptedPerformer perf(fake::Script::kIdle, {});
+	auto walker = loadWalkMotion(data("motions/cmu"), data("jointmaps/cmu.json"), box.skeleton);
 	auto run = [&](uint64_t seed) {
 		OpponentOptions o;
 		o.seed = seed;
-		Opponent opp(box, box.skeleton, o);
+		Opponent opp(box, box.skeleton, o, walker.get());
 		std::vector<int> chosen;
 		int hits = 0;
 		double closest = 10.0;

@@ -21,6 +21,7 @@
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
 #include "fake/takes.hpp"
+#include "io/output_file.hpp"
 #include "io/receiver.hpp"
 #include "io/udp_sender.hpp"
 #include "io/bvh.hpp"
@@ -50,9 +51,8 @@ const char *kHelp =
 	"  --take NAME         a seeded take for the walking tests: walk-1hz, walk-1.5hz,\n"
 	"                      walk-2hz, walk-3hz (cadence in steps/s), walk-turn,\n"
 	"                      walk-hesitant, walk-backward, walk-dropout or mixed (no\n"
-	"                      walking); --seed\n"
-	"                      draws the body and style, whose noise is the default\n"
-	"                      --noise-mm (host/src/fake/takes.hpp)\n"
+	"                      walking); --seed draws the body and style, whose noise\n"
+	"                      is the default --noise-mm (host/src/fake/takes.hpp)\n"
 	"  --seconds S         scripted performers: length (default 10)\n"
 	"  --fps F             scripted performers and takes: frame rate (default 100)\n"
 	"  --height M          scripted performers: stature (default 1.70)\n"
@@ -77,16 +77,6 @@ const char *kHelp =
 	"  --jitter-ms J       extra random send delay, 0..J ms (reorders; default 0)\n"
 	"  --packet-loss P     probability a datagram is not sent (default 0)\n"
 	"  --box-id N          header box id (default 1)\n";
-
-std::ostream *openOut(const std::string &path, std::unique_ptr<std::ofstream> &owner)
-{
-	if (path == "-")
-		return &std::cout;
-	owner = std::make_unique<std::ofstream>(path);
-	if (!*owner)
-		throw io::InputError(path + ": cannot create file");
-	return owner.get();
-}
 
 } // namespace
 
@@ -122,7 +112,7 @@ int main(int argc, char **argv)
 	so.dropout = args.num("--dropout", 0.0, 0.0, 1.0);
 	so.occlusionRate = args.num("--occlusion-rate", 0.0, 0.0, 100.0);
 	so.occlusionSeconds = args.num("--occlusion-s", 0.2, 0.0, 60.0);
-	so.seed = static_cast<uint64_t>(args.num("--seed", 1, 0, 1e15));
+	so.seed = static_cast<uint64_t>(args.integer("--seed", 1, 0, 1000000000000000LL));
 	double scale = args.num("--scale", 0.0, 1e-6, 1e3);
 	fake::ScriptOptions sc;
 	sc.body.stature = args.num("--height", 1.70, 1.0, 2.3);
@@ -134,7 +124,7 @@ int main(int argc, char **argv)
 	double latencyMs = args.num("--latency-ms", 1.0, 0.0, 1000.0);
 	double jitterMs = args.num("--jitter-ms", 0.0, 0.0, 1000.0);
 	double packetLoss = args.num("--packet-loss", 0.0, 0.0, 1.0);
-	int boxId = static_cast<int>(args.num("--box-id", 1, 0, 65535));
+	int boxId = static_cast<int>(args.integer("--box-id", 1, 0, 65535));
 	if (!args.error().empty()) {
 		std::fprintf(stderr, "doppel-fake: %s\n", args.error().c_str());
 		return 2;
@@ -210,7 +200,8 @@ int main(int argc, char **argv)
 			if (recorded.empty())
 				throw io::InputError(path + ": no marker frames");
 			// What the wire and a paced replay can carry: 32-bit frame
-			// numbers, time that does not go back or stall the sender.
+			// numbers, time that does not stall the sender (the reader
+			// already refuses time that stands still or goes back).
 			for (size_t i = 0; i < recorded.size(); ++i) {
 				const std::string at = path + ": frame " + std::to_string(recorded[i].frame);
 				if (recorded[i].frame > 0xffffffffLL)
@@ -218,8 +209,6 @@ int main(int argc, char **argv)
 				if (i == 0)
 					continue;
 				const double step = recorded[i].t - recorded[i - 1].t;
-				if (!(step >= 0.0))
-					throw io::InputError(at + ": t goes backwards");
 				if (step > kMaxReplayGap)
 					throw io::InputError(at + ": t jumps " + std::to_string(step) +
 							     " s after the previous frame (more than 10 s)");
@@ -253,11 +242,26 @@ int main(int argc, char **argv)
 			return clip ? clip->pose(i)
 				    : model::forwardKinematics(performer->skeleton(), performer->posture(i * dt));
 		};
-		std::unique_ptr<std::ofstream> outOwner, truthOwner;
+		{
+			std::string o = args.str("--out", ""), tr = args.str("--truth", ""), rp = args.str("--replay", "");
+			if (!o.empty() && o != "-" && (o == tr || io::sameFile(o, tr)))
+				throw io::InputError("--out and --truth name the same file " + o);
+			for (const std::string &f : {o, tr})
+				if (!rp.empty() && io::sameFile(rp, f))
+					throw io::InputError(f + ": the output would overwrite the input --replay " + rp);
+		}
+		// Outputs are written atomically: a failed run leaves old files as they were.
+		std::unique_ptr<io::OutputFile> outFile, truthFile;
 		std::ostream *out = nullptr;
-		if (args.str("--out", args.has("--udp") ? "" : "-") != "")
-			out = openOut(args.str("--out", "-"), outOwner);
-		std::ostream *truth = args.has("--truth") ? openOut(args.str("--truth", ""), truthOwner) : nullptr;
+		if (args.str("--out", args.has("--udp") ? "" : "-") != "") {
+			outFile = std::make_unique<io::OutputFile>(args.str("--out", "-"));
+			out = &outFile->stream();
+		}
+		std::ostream *truth = nullptr;
+		if (args.has("--truth")) {
+			truthFile = std::make_unique<io::OutputFile>(args.str("--truth", ""));
+			truth = &truthFile->stream();
+		}
 		std::unique_ptr<io::UdpSender> udp;
 		if (args.has("--udp"))
 			udp = std::make_unique<io::UdpSender>(args.str("--udp", ""));
@@ -344,10 +348,13 @@ int main(int argc, char **argv)
 				     std::strerror(lastSendError));
 			return 1;
 		}
-		for (auto [stream, option] : {std::pair{out, "--out"}, std::pair{truth, "--truth"}}) {
-			if (stream && !stream->flush()) {
-				std::fprintf(stderr, "doppel-fake: %s %s: write error\n", option,
-					     args.str(option, "-").c_str());
+		for (auto [file, option] : {std::pair{outFile.get(), "--out"}, std::pair{truthFile.get(), "--truth"}}) {
+			if (!file)
+				continue;
+			try {
+				file->commit();
+			} catch (const io::InputError &e) {
+				std::fprintf(stderr, "doppel-fake: %s %s\n", option, e.what());
 				return 1;
 			}
 		}

@@ -1,5 +1,7 @@
 // Bad input gives one clear error line; degenerate data is refused.
+#include "../common/case_table.hpp"
 #include "booth_scene.h"
+#include "doppel/calib/calibration_io.h"
 #include "doppel/calib/error.h"
 #include "doppel/calib/solve.h"
 
@@ -196,4 +198,28 @@ TEST(CalibBadInput, MissingFloorView)
 	SolveOptions o;
 	o.floorView = 999;
 	expectError([&] { solveRig(ds, s.board, o); }, {"floor view: frame 999 has no view"});
+}
+
+// The table of calibration files that doppel-calib's reader and the box's
+// must agree on (tests/fixtures/calibration/cases.tsv; the firmware test
+// CalibJson.SharedPlausibilityTable reads the same table).
+TEST(CalibJsonShared, AgreesWithTheBox)
+{
+	const std::string dir = "tests/fixtures/calibration/";
+	const auto rows = doppel::test::readCaseTable(dir + "cases.tsv");
+	for (const auto &c : rows) {
+		std::string err;
+		try {
+			doppel::calib::loadCalibrationJson(dir + c.file);
+		} catch (const doppel::calib::Error &e) {
+			err = e.what();
+		}
+		if (c.expect.empty()) {
+			EXPECT_EQ(err, "") << c.legend;
+		} else {
+			EXPECT_NE(err.find(c.expect), std::string::npos) << c.legend << ": " << err;
+			EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+		}
+	}
+	EXPECT_GE(rows.size(), 10u);
 }

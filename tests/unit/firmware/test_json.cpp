@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <string>
 
+#include "../common/case_table.hpp"
+
 extern "C" {
 #include "vision/calib_json.h"
 #include "vision/markerset.h"
@@ -71,6 +73,11 @@ TEST(CalibJson, BrokenFilesGiveOneLineErrors)
 		  "rig.json: version: 2 is not an integer in 1..1" },
 		{ "missing t", ", \"t\": [0,-1,3], \"rms_px\"", ", \"rms_px\"", "rig.json: cameras[0].t: missing" },
 		{ "truncated JSON", "\"world\"", "\"world", "rig.json: (document): not valid JSON" },
+		/* Issue 16: doppel-calib took the last of two keys, this reader the first. */
+		{ "duplicate key", "\"width\": 640,", "\"width\": 640, \"width\": 320,",
+		  "rig.json: cameras[0].width: duplicate key" },
+		{ "duplicate top-level key", "\"version\": 1", "\"version\": 1, \"version\": 1",
+		  "rig.json: version: duplicate key" },
 	};
 	for (auto &c : cases) {
 		std::string text = replace(kCalib, c.from, c.to);
@@ -81,6 +88,26 @@ TEST(CalibJson, BrokenFilesGiveOneLineErrors)
 		EXPECT_STREQ(err, c.message) << c.legend;
 		EXPECT_EQ(cal.ncams, 0) << c.legend;
 	}
+}
+
+TEST(CalibJson, TrailingBytesAreErrors)
+{
+	calib cal;
+	char err[256];
+	std::string garbage = std::string(kCalib) + "\n{\"format\": 1}\n";
+	EXPECT_EQ(calib_json_parse(garbage.data(), garbage.size(), "rig.json", &cal, err, sizeof(err)), -EINVAL);
+	EXPECT_NE(std::string(err).find("rig.json: (document): trailing bytes at byte"), std::string::npos) << err;
+	std::string nul = std::string(kCalib) + '\0' + "junk";
+	EXPECT_EQ(calib_json_parse(nul.data(), nul.size(), "rig.json", &cal, err, sizeof(err)), -EINVAL);
+	EXPECT_NE(std::string(err).find("rig.json: (document): NUL byte at byte"), std::string::npos) << err;
+	std::string spaces = std::string(kCalib) + " \n\t\r\n";
+	EXPECT_EQ(calib_json_parse(spaces.data(), spaces.size(), "rig.json", &cal, err, sizeof(err)), 0) << err;
+	std::string many = "{\"format\": \"doppel-calibration\", \"x\": [";
+	for (int i = 0; i < 2000; i++)
+		many += (i ? ",0" : "0");
+	many += "]}";
+	EXPECT_EQ(calib_json_parse(many.data(), many.size(), "rig.json", &cal, err, sizeof(err)), -EINVAL);
+	EXPECT_STREQ(err, "rig.json: x: more than 1024 members");
 }
 
 TEST(CalibJson, SaveLoadRoundTrip)
@@ -140,8 +167,8 @@ TEST(Markerset, BrokenFilesGiveOneLineErrors)
 		const char *legend, *from, *to, *message;
 	} cases[] = {
 		{ "side length disagrees", "\"ab\": 0.120", "\"ab\": 0.125",
-		  "booth13.json: clusters[0].side_lengths_m.ab: 0.1250 m, but the marker coordinates give "
-		  "0.1200 m" },
+		  "booth13.json: clusters[0].side_lengths_m.ab: cluster \"head\": 0.1250 m, but the marker "
+		  "coordinates give 0.1200 m" },
 		{ "unknown cluster", "\"cluster\": \"head\",   \"p\": [-0.0657", "\"cluster\": \"hat\",   \"p\": [-0.0657",
 		  "booth13.json: markers[0].cluster: no cluster \"hat\"" },
 		{ "duplicate wire id", "\"wire_id\": 12", "\"wire_id\": 11",
@@ -164,3 +191,45 @@ TEST(Markerset, BrokenFilesGiveOneLineErrors)
 }
 
 } // namespace
+
+/* The table of calibration files that the box's reader and doppel-calib's
+ * must agree on (tests/fixtures/calibration/cases.tsv; the calibration-rig
+ * test CalibJsonShared.AgreesWithTheBox reads the same table). */
+TEST(CalibJson, SharedPlausibilityTable)
+{
+	const std::string dir = "tests/fixtures/calibration/";
+	const auto rows = doppel::test::readCaseTable(dir + "cases.tsv");
+	for (const auto &c : rows) {
+		calib cal;
+		char err[256];
+		int rc = calib_json_load((dir + c.file).c_str(), &cal, err, sizeof err);
+		if (c.expect.empty()) {
+			EXPECT_EQ(rc, 0) << c.legend << ": " << err;
+		} else {
+			EXPECT_EQ(rc, -EINVAL) << c.legend;
+			EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << c.legend << ": " << err;
+			EXPECT_EQ(std::string(err).find('\n'), std::string::npos) << err;
+		}
+	}
+	EXPECT_GE(rows.size(), 10u);
+}
+
+/* The marker-set table the host's reader agrees on
+ * (tests/fixtures/markersets/cases.tsv; host test
+ * MarkerSet.SharedTableAgreesWithTheBox). */
+TEST(Markerset, SharedTable)
+{
+	const auto rows = doppel::test::readCaseTable("tests/fixtures/markersets/cases.tsv");
+	for (const auto &c : rows) {
+		markerset ms;
+		char err[512];
+		int rc = markerset_load(c.file.c_str(), &ms, err, sizeof err);
+		if (c.expect.empty()) {
+			EXPECT_EQ(rc, 0) << c.legend << ": " << err;
+		} else {
+			EXPECT_EQ(rc, -EINVAL) << c.legend;
+			EXPECT_NE(std::string(err).find(c.expect), std::string::npos) << c.legend << ": " << err;
+		}
+	}
+	EXPECT_GE(rows.size(), 8u);
+}

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../common/case_table.hpp"
 #include "io/bvh.hpp"
 #include "io/input_error.hpp"
 #include "io/joint_map.hpp"
@@ -341,6 +342,26 @@ TEST(MarkerSet, Malformed)
 		expectError([&] { io::parseMarkerSet(c.text, "ms"); }, c.needles, c.legend);
 }
 
+// The marker-set table the box's reader agrees on
+// (tests/fixtures/markersets/cases.tsv; firmware test Markerset.SharedTable).
+TEST(MarkerSet, SharedTableAgreesWithTheBox)
+{
+	const auto rows = doppel::test::readCaseTable("tests/fixtures/markersets/cases.tsv");
+	for (const auto &c : rows) {
+		std::string err;
+		try {
+			io::loadMarkerSet(c.file);
+		} catch (const io::InputError &e) {
+			err = e.what();
+		}
+		if (c.expect.empty())
+			EXPECT_EQ(err, "") << c.legend;
+		else
+			EXPECT_NE(err.find(c.expect), std::string::npos) << c.legend << ": " << err;
+	}
+	EXPECT_GE(rows.size(), 8u);
+}
+
 TEST(MarkerJsonl, RoundTripAndDesignExample)
 {
 	solve::MarkerSet ms = io::loadMarkerSet("data/markersets/booth13.json");
@@ -385,6 +406,12 @@ TEST(MarkerJsonl, Malformed)
 		// parse_error, for a number it cannot hold.
 		{"number overflow", "{\"frame\":1,\"t\":-0.01e351,\"markers\":[]}", {"f:9: JSON", "number out of range"}},
 		{"array", "[1]", {"f:9: JSON", "object"}},
+		// Issue 16: duplicate keys were read as the last value here and the
+		// first in cJSON; trailing bytes were ignored by some readers.
+		{"duplicate key", "{\"frame\":1,\"frame\":2,\"t\":0,\"markers\":[]}", {"f:9: JSON", "duplicate key \"frame\""}},
+		{"nested duplicate key", "{\"frame\":1,\"t\":0,\"markers\":[{\"id\":1,\"id\":2,\"label\":null,\"p\":[0,0,0]}]}",
+		 {"f:9: JSON", "duplicate key \"id\""}},
+		{"trailing bytes", "{\"frame\":1,\"t\":0,\"markers\":[]} x", {"f:9: JSON", "syntax error"}},
 		{"no frame", "{\"t\":0,\"markers\":[]}", {"f:9: frame", "missing"}},
 		{"float frame", "{\"frame\":1.5,\"t\":0,\"markers\":[]}", {"frame", "integer"}},
 		{"negative frame", "{\"frame\":-1,\"t\":0,\"markers\":[]}", {"frame", "out of range"}},
@@ -400,9 +427,30 @@ TEST(MarkerJsonl, Malformed)
 		 {"segments[0].q", "unit quaternion"}},
 		{"unknown segment", "{\"frame\":1,\"t\":0,\"markers\":[],\"segments\":[{\"label\":\"lhand\",\"p\":[0,0,0],\"q\":[0,0,0,1]}]}",
 		 {"segments[0].label", "not a cluster"}},
+		// Issue 16, bad case 6: a decoy lhand 0.5 m from the real one.
+		{"label twice", "{\"frame\":1,\"t\":0,\"markers\":[{\"id\":1,\"label\":\"lhand\",\"p\":[0,1,0]},"
+				"{\"id\":2,\"label\":\"lhand\",\"p\":[0.5,1,0]}]}",
+		 {"f:9: markers", "lhand", "two markers"}},
 	};
 	for (const Case &c : cases)
 		expectError([&] { io::parseMarkerLine(c.line, ms, "f:9"); }, c.needles, c.legend);
+	// Repeated frames and time going backwards (issue 16, weak class).
+	struct Sequence {
+		const char *legend;
+		const char *text;
+		std::initializer_list<const char *> needles;
+	} sequences[] = {
+		{"repeated frame", "{\"frame\":1,\"t\":0,\"markers\":[]}\n{\"frame\":1,\"t\":0,\"markers\":[]}\n",
+		 {"s.jsonl:2: frame", "repeated"}},
+		{"frame numbers back", "{\"frame\":5,\"t\":0,\"markers\":[]}\n{\"frame\":4,\"t\":0.01,\"markers\":[]}\n",
+		 {"s.jsonl:2: frame", "4", "5"}},
+		{"time back", "{\"frame\":1,\"t\":0.5,\"markers\":[]}\n{\"frame\":2,\"t\":0.49,\"markers\":[]}\n",
+		 {"s.jsonl:2: t", "not after"}},
+	};
+	for (const Sequence &c : sequences) {
+		std::istringstream in(c.text);
+		expectError([&] { io::readMarkerJsonl(in, ms, "s.jsonl"); }, c.needles, c.legend);
+	}
 	std::ifstream in("tests/fixtures/host/bad_markers.jsonl");
 	expectError([&] { io::readMarkerJsonl(in, ms, "bad_markers.jsonl"); },
 		    {"bad_markers.jsonl:2", "label", "lelbow"}, "fixture");

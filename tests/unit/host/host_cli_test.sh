@@ -61,13 +61,16 @@ check_error "build-db: not a BVH" 1 "junk.bvh" "$host" build-db "$tmp/junk.bvh" 
 check_error "build-db: no clips" 2 "no clips" "$host" build-db
 
 # Reactions through the whole pipeline (markers -> calibration -> solver ->
-# controller), chest hits at 3 s from the front and from the left.
+# controller), chest hits at 3 s from the front and from the left: small ones
+# on the whole database, large ones on an index of the generated falls (which
+# of the whole database's keys is nearest is the search's business: README).
+check "build-db on the 24 large clips" "$host" build-db "$src"/*_l.bvh --out "$tmp/falls.json"
 for dir in "0,0,-1" "1,0,0"; do
 	printf '{"t":3.0,"segment":"chest","direction":[%s],"impulse":15}\n' "$dir" >"$tmp/small.jsonl"
 	printf '{"t":3.0,"segment":"chest","direction":[%s],"impulse":110}\n' "$dir" >"$tmp/large.jsonl"
 	check "small hit [$dir] runs" run "$tmp/small.jsonl.log" --hits "$tmp/small.jsonl"
 	check "small hit [$dir]: type a only" sh -c "grep -q '\"type\":\"a\"' '$tmp/small.jsonl.log' && ! grep -q '\"type\":\"[bc]\"' '$tmp/small.jsonl.log'"
-	check "large hit [$dir] runs" run "$tmp/large.jsonl.log" --hits "$tmp/large.jsonl"
+	check "large hit [$dir] runs" run "$tmp/large.jsonl.log" --hits "$tmp/large.jsonl" --reactions "$tmp/falls.json"
 	check "large hit [$dir]: type c, stand-up, tracking again" sh -c "grep -q '\"type\":\"c\"' '$tmp/large.jsonl.log' && grep -q '\"phase\":\"transition\"' '$tmp/large.jsonl.log' && tail -1 '$tmp/large.jsonl.log' | grep -q '\"phase\":\"none\"'"
 done
 printf '{"t":3.0,"segment":"chest","direction":[0,0,1],"impulse":110}\n' >"$tmp/behind.jsonl"

@@ -66,6 +66,7 @@ const char *kHelp =
 	"  --no-walk            no walking in place (the walking motion is built from\n"
 	"                       DIR/cmu/16_47, 08_04, 132_17, 16_27, 16_20, 09_01, 16_36)\n"
 	"  --no-player-recovery the player's step never turns a fall into a recovery\n"
+	"  --quiet              no calibration or run summary on stderr\n"
 	"build-db:\n"
 	"  CLIP.bvh...          reaction clips (io::writeBvh format) with NAME.json sidecars\n"
 	"  --out FILE           index to write (default: index.json beside the first clip)\n";

@@ -71,6 +71,32 @@ if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
+# control: the avatar control framework (tracking controllers, coordinator,
+# reactions, opponent); pure, no I/O.
+doppel_add_library(control
+  SOURCES src/control/tracking.cpp src/control/input_buffer.cpp src/control/balance.cpp
+          src/control/motion_clip.cpp src/control/reaction_db.cpp src/control/reaction_weights.cpp
+          src/control/impact.cpp src/control/opponent.cpp src/control/coordinator.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::walk doppel::physics doppel::solve doppel::model)
+# The eq. 5 scan vectorises (square roots included) only without errno and
+# with the dynamic cost model (-O2 uses the "very cheap" one).
+set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fvect-cost-model=dynamic")
+# control_files: the control library's I/O edge (clips, sidecars, the
+# reaction index, HITS.jsonl).
+doppel_add_library(control_files
+  SOURCES src/control/library_files.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::control doppel::io)
+add_executable(doppel-host apps/doppel_host.cpp)
+target_link_libraries(doppel-host PRIVATE doppel::control_files doppel::control doppel::fake doppel::io doppel::solve doppel::model)
+target_compile_definitions(doppel-host PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+doppel_warnings(doppel-host)
+doppel_add_benchmark(bench_control SOURCES bench/bench_control.cpp
+  LIBS doppel::control_files doppel::control doppel::fake)
+if(TARGET bench_control)
+  target_compile_definitions(bench_control PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()
 # physics/ragdoll + doppel-gen-reactions: only with MuJoCo (libmujoco-dev).
 # Found by hand: Debian 12's mujocoConfig.cmake names an include folder
 # (libqhull_r) that the package does not install.

@@ -368,6 +368,7 @@ void core_status(const struct core *c, struct core_status *out)
 		out->cam[i].dropped = st->cam[i].dropped;
 		out->cam[i].late = st->cam[i].late;
 		out->cam[i].frames = st->cam[i].frames;
+		out->cam[i].latency_ns = st->cam[i].latency_ns_last;
 	}
 }
 

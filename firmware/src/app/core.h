@@ -58,6 +58,7 @@ struct core_cam_status {
 	uint32_t dropped;  /* groups without this camera */
 	uint32_t late;
 	uint32_t frames;
+	uint64_t latency_ns; /* latest used frame: t_available - sync edge */
 };
 
 struct core_status {

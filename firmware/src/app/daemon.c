@@ -857,6 +857,7 @@ static char *status_json(struct daemon *d)
 		cJSON_AddNumberToObject(c, "frames", cs.cam[i].frames);
 		cJSON_AddNumberToObject(c, "dropped", cs.cam[i].dropped);
 		cJSON_AddNumberToObject(c, "late", cs.cam[i].late);
+		cJSON_AddNumberToObject(c, "latency_us", (double)(cs.cam[i].latency_ns / 1000u));
 		cJSON_AddItemToArray(cams, c);
 	}
 	s = cJSON_PrintUnformatted(j);

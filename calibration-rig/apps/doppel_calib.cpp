@@ -16,6 +16,9 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <set>
+#include <fcntl.h>
+#include <sys/wait.h>
 #include <string>
 #include <unistd.h>
 #include <vector>
@@ -33,6 +36,8 @@ const char *kUsage =
         "  detect   detect tags in PGM/PNG images and print JSON\n"
         "  solve    calibrate all cameras from a frame folder -> calibration.json + report\n"
         "  check    measure the drift of a calibration on new views\n"
+        "  capture  grab synchronised snapshots from a running doppel-capd into a frame folder,\n"
+        "           with live board coverage and the views still missing\n"
         "\n"
         "Run 'doppel-calib <command> --help' for the options of each command.\n";
 
@@ -93,6 +98,27 @@ const char *kCheckHelp =
         "  --threads N            detector threads (default 1)\n"
         "Fits each frame's board pose with the calibration held fixed and reports the per-camera\n"
         "RMS reprojection error (drift). Exit 1 when any camera exceeds the threshold.\n";
+
+const char *kCaptureHelp =
+        "usage: doppel-calib capture --board FILE --out DIR [options]\n"
+        "Grabs synchronised grayscale snapshots from a running doppel-capd over its\n"
+        "authenticated control channel (through doppel-capctl) into DIR/camN/NNNNNN.pgm, the\n"
+        "frame folder 'doppel-calib solve' reads. After each view it prints which cameras saw\n"
+        "the board and where in each image (a 3x3 grid: # = tags seen there), and at the end\n"
+        "which views are still missing. Move the board between views.\n"
+        "  --board FILE       board JSON (doppel-calib board); tags of other ids are ignored\n"
+        "  --out DIR          the frame folder (views are added after what is there)\n"
+        "  --views N          snapshots to take, 1..500 (default 20)\n"
+        "  --interval S       seconds between snapshots, 0..60 (default 2)\n"
+        "  --min-tags N       tags a camera must see for the view to count, 1..1000 (default 4)\n"
+        "  --connect H:P      the daemon's control.listen (default 127.0.0.1:41100)\n"
+        "  --key FILE         the control key (default /etc/doppel/capd.key)\n"
+        "  --capctl PATH      doppel-capctl to use (default: next to this program's build\n"
+        "                     folder, else from PATH)\n"
+        "Exit: 0 every camera saw the board in all 9 image cells and every pair of cameras\n"
+        "shared a view; 1 views still missing (listed); 2 bad input or the daemon failed.\n";
+
+std::string gArgv0;
 
 // Minimal option parser: --key value, --flag, positional arguments.
 struct Args {
@@ -362,10 +388,162 @@ int cmdCheck(const Args &a)
 	return over ? 1 : 0;
 }
 
+// Runs doppel-capctl with args; its exit status, or -1 if it could not run.
+int runCapctl(const std::string &capctl, const std::vector<std::string> &args)
+{
+	std::vector<char *> argv;
+	argv.push_back(const_cast<char *>(capctl.c_str()));
+	for (const auto &a : args)
+		argv.push_back(const_cast<char *>(a.c_str()));
+	argv.push_back(nullptr);
+	const pid_t pid = fork();
+	if (pid < 0)
+		return -1;
+	if (pid == 0) {
+		// Its JSON answer is not ours to print; its errors (stderr) are.
+		const int devnull = open("/dev/null", O_WRONLY);
+		if (devnull >= 0)
+			dup2(devnull, 1);
+		execvp(argv[0], argv.data());
+		_exit(127);
+	}
+	int st = 0;
+	if (waitpid(pid, &st, 0) != pid || !WIFEXITED(st))
+		return -1;
+	return WEXITSTATUS(st);
+}
+
+std::string findCapctl(const Args &a)
+{
+	if (a.has("capctl"))
+		return a.str("capctl", "");
+	// Build tree: build/calibration-rig/doppel-calib -> build/firmware/doppel-capctl.
+	const std::filesystem::path self(gArgv0);
+	const auto sibling = self.parent_path().parent_path() / "firmware" / "doppel-capctl";
+	std::error_code ec;
+	if (!self.parent_path().empty() && std::filesystem::exists(sibling, ec))
+		return sibling.string();
+	return "doppel-capctl";
+}
+
+int cmdCapture(const Args &a)
+{
+	const Board board = loadBoardJson(a.required("board"));
+	const std::string out = a.required("out");
+	const int views = a.integer("views", 20, 1, 500);
+	const double interval = a.num("interval", 2, 0, 60);
+	const int minTags = a.integer("min-tags", 4, 1, 1000);
+	const std::string capctl = findCapctl(a);
+	const std::vector<std::string> conn = {"--connect", a.str("connect", "127.0.0.1:41100"), "--key",
+	                                       a.str("key", "/etc/doppel/capd.key")};
+	DetectorOptions o;
+	o.calibrationMode = false; // live feedback: the solve detects again, carefully
+	Detector det(board.spec.family, o);
+
+	std::map<int, std::array<int, 9>> cells; // camera -> tags per 3x3 cell, all views
+	std::map<int, int> seenViews;            // camera -> views with >= minTags tags
+	std::map<std::pair<int, int>, int> shared; // camera pair -> views both saw
+	std::set<int> cameras;
+	for (int v = 0; v < views; ++v) {
+		if (v && interval > 0)
+			usleep(static_cast<useconds_t>(interval * 1e6));
+		std::vector<std::string> args = conn;
+		args.push_back("snapshot");
+		args.push_back(out);
+		const int rc = runCapctl(capctl, args);
+		if (rc != 0)
+			throw Error("capture: " + capctl + " snapshot failed (exit " + std::to_string(rc) +
+			            "); is doppel-capd running with its control channel?");
+		// The view just written: the highest frame number.
+		const FrameFolder ff = scanFrameFolder(out);
+		const int frame = ff.frameNumbers().back();
+		std::vector<int> sawBoard;
+		std::string line = "view " + std::to_string(v + 1) + "/" + std::to_string(views) +
+		                   " (frame " + std::to_string(frame) + "):";
+		for (int cam : ff.cameras) {
+			cameras.insert(cam);
+			auto it = ff.frames.at(cam).find(frame);
+			if (it == ff.frames.at(cam).end()) {
+				line += " cam" + std::to_string(cam) + " no image;";
+				continue;
+			}
+			const cv::Mat img = loadGray(it->second);
+			std::array<int, 9> here{};
+			int n = 0;
+			for (const auto &t : det.detect(img)) {
+				if (board.indexOf(t.id) < 0)
+					continue;
+				Eigen::Vector2d c = Eigen::Vector2d::Zero();
+				for (const auto &p : t.corners)
+					c += p / 4.0;
+				const int cx = std::clamp(static_cast<int>(3 * c.x() / img.cols), 0, 2);
+				const int cy = std::clamp(static_cast<int>(3 * c.y() / img.rows), 0, 2);
+				here[cy * 3 + cx]++;
+				n++;
+			}
+			std::string grid;
+			for (int i = 0; i < 9; ++i) {
+				grid += here[i] ? '#' : '.';
+				if (i % 3 == 2 && i < 8)
+					grid += '|';
+			}
+			line += " cam" + std::to_string(cam) + " " + std::to_string(n) + " tags [" + grid + "];";
+			if (n >= minTags) {
+				sawBoard.push_back(cam);
+				seenViews[cam]++;
+				for (int i = 0; i < 9; ++i)
+					cells[cam][i] += here[i];
+			}
+		}
+		for (size_t i = 0; i < sawBoard.size(); ++i)
+			for (size_t j = i + 1; j < sawBoard.size(); ++j)
+				shared[{sawBoard[i], sawBoard[j]}]++;
+		line.pop_back();
+		std::printf("%s\n", line.c_str());
+		std::fflush(stdout);
+	}
+	// What is still missing.
+	static const char *const cellName[9] = {"top-left", "top", "top-right", "left", "centre",
+	                                        "right", "bottom-left", "bottom", "bottom-right"};
+	std::vector<std::string> missing;
+	for (int cam : cameras) {
+		if (!seenViews[cam]) {
+			missing.push_back("cam" + std::to_string(cam) + ": the board was never seen (at least " +
+			                  std::to_string(minTags) + " tags)");
+			continue;
+		}
+		std::string empty;
+		for (int i = 0; i < 9; ++i)
+			if (!cells[cam][i])
+				empty += std::string(empty.empty() ? "" : ", ") + cellName[i];
+		if (!empty.empty())
+			missing.push_back("cam" + std::to_string(cam) + ": no tags yet in the image's " + empty);
+	}
+	for (int a1 : cameras)
+		for (int b1 : cameras)
+			if (a1 < b1 && !shared[{a1, b1}])
+				missing.push_back("cam" + std::to_string(a1) + " and cam" + std::to_string(b1) +
+				                  ": no view where both saw the board");
+	std::printf("%d views in %s", views, out.c_str());
+	for (int cam : cameras)
+		std::printf("; cam%d saw the board in %d", cam, seenViews[cam]);
+	std::printf("\n");
+	if (missing.empty()) {
+		std::printf("coverage complete: run doppel-calib solve --board %s --frames %s\n",
+		            a.required("board").c_str(), out.c_str());
+		return 0;
+	}
+	std::printf("still missing:\n");
+	for (const auto &m : missing)
+		std::printf("  %s\n", m.c_str());
+	return 1;
+}
+
 } // namespace
 
 int main(int argc, char **argv)
 {
+	gArgv0 = argv[0];
 	if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
 		std::fputs(kUsage, argc < 2 ? stderr : stdout);
 		return argc < 2 ? 2 : 0;
@@ -390,6 +568,11 @@ int main(int argc, char **argv)
 	          "min-tags", "serial", "out", "report", "threads"},
 	         {"fix-intrinsics", "quiet"},
 	         cmdSolve},
+	        {"capture",
+	         kCaptureHelp,
+	         {"board", "out", "views", "interval", "min-tags", "connect", "key", "capctl"},
+	         {},
+	         cmdCapture},
 	        {"check",
 	         kCheckHelp,
 	         {"calibration", "board", "frames", "threshold", "threads"},

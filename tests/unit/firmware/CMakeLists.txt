@@ -80,6 +80,16 @@ add_dependencies(firmware_capd_daemon_test doppel-capd doppel-sim-booth doppel-c
 if(TARGET doppel_sanitized_tests)
   add_dependencies(doppel_sanitized_tests firmware_capd_daemon_test)
 endif()
+# doppel-calib capture against the daemon (only where calibration-rig is built).
+if(TARGET doppel-calib)
+  add_test(NAME firmware_capd_calib-capture
+    COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> calib-capture
+            ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
+            $<TARGET_FILE:doppel-capctl> $<TARGET_FILE:doppel-calib>
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(firmware_capd_calib-capture PROPERTIES LABELS firmware TIMEOUT 60 RUN_SERIAL ON
+    SKIP_RETURN_CODE 77)
+endif()
 foreach(mode stream faults-stop faults-late client reload signals record-replay golden bad-input control bus images capctl multicast)
   add_test(NAME firmware_capd_${mode}
     COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> ${mode}

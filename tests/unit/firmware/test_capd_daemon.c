@@ -5,7 +5,7 @@
  * bus (commands in, heartbeat and status out), and the control channel (bad auth, replays and malformed messages change
  * nothing). Each mode is one ctest test of a few seconds:
  *
- *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH [DOPPEL_CAPCTL]]]
+ *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH [DOPPEL_CAPCTL [DOPPEL_CALIB]]]]
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -984,6 +984,60 @@ static void mode_capctl(const char *capctl)
 	close(ufd);
 }
 
+/* doppel-calib capture against the sim daemon: the frame folder fills, the
+ * coverage lines come, and with no board in the sim's views it says what
+ * is missing and exits 1. */
+static void mode_calib_capture(const char *calib, const char *capctl)
+{
+	char keyf[400], listen_s[64], dest[64], dir[400], board[400], cmd[2400], out[480];
+	int port = 0, ufd = udp_bind(&port), cport;
+	uint8_t key[32];
+	struct stat st;
+	if (sodium_init() < 0)
+		return;
+	randombytes_buf(key, sizeof(key));
+	snprintf(keyf, sizeof(keyf), "%s/capd.key", tmp);
+	int kfd = open(keyf, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+	CHECK(write(kfd, key, 32) == 32, "key file");
+	close(kfd);
+	{
+		int s2 = socket(AF_INET, SOCK_STREAM, 0);
+		struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl(INADDR_LOOPBACK) };
+		socklen_t al = sizeof(a);
+		bind(s2, (struct sockaddr *)&a, sizeof(a));
+		getsockname(s2, (struct sockaddr *)&a, &al);
+		cport = ntohs(a.sin_port);
+		close(s2);
+	}
+	snprintf(listen_s, sizeof(listen_s), "127.0.0.1:%d", cport);
+	snprintf(dest, sizeof(dest), "127.0.0.1:%d", port);
+	snprintf(dir, sizeof(dir), "%s/views", tmp);
+	snprintf(board, sizeof(board), "%s/board", tmp);
+	snprintf(out, sizeof(out), "%s/capture.out", tmp);
+	snprintf(cmd, sizeof(cmd), "cd %s && %s board --out %s >/dev/null", tmp, calib, board);
+	CHECK(system(cmd) == 0, "doppel-calib board");
+	pid_t pid = spawn("calib_capture", ARGS("--camera", "sim", "--dest", dest, "--control", listen_s, "--key", keyf,
+						"--seconds", "5"));
+	close(tcp_connect(cport));
+	snprintf(cmd, sizeof(cmd), "%s capture --board %s.json --out %s --views 3 --interval 0.1 --connect %s --key %s "
+		 "--capctl %s >%s 2>&1", calib, board, dir, listen_s, keyf, capctl, out);
+	int rc = system(cmd);
+	char *o = slurp(out);
+	CHECK(WIFEXITED(rc) && WEXITSTATUS(rc) == 1, "capture exit %d (1: views missing): %s", WEXITSTATUS(rc), o);
+	CHECK_HAS(o, "view 3/3 (frame 2): cam0 0 tags [...|...|...]; cam1 0 tags", "coverage line per view");
+	CHECK_HAS(o, "cam2: the board was never seen", "says what is missing");
+	CHECK_HAS(o, "cam0 and cam1: no view where both saw the board", "pairs missing");
+	for (int c = 0; c < 3; c++)
+		for (int k = 0; k < 3; k++) {
+			char p[600];
+			snprintf(p, sizeof(p), "%s/cam%d/%06d.pgm", dir, c, k);
+			CHECK(stat(p, &st) == 0 && st.st_size > 640 * 480, "%s in the frame folder", p);
+		}
+	free(o);
+	CHECK_EQ(wait_exit(pid, 8), 0, "daemon exit code");
+	close(ufd);
+}
+
 int main(int argc, char **argv)
 {
 	if (argc < 3) {
@@ -1022,6 +1076,8 @@ int main(int argc, char **argv)
 	else if (!strcmp(argv[2], "control")) mode_control();
 	else if (!strcmp(argv[2], "bus")) mode_bus();
 	else if (!strcmp(argv[2], "images")) mode_images(argc > 4 ? argv[4] : "build/firmware/doppel-sim-booth");
+	else if (!strcmp(argv[2], "calib-capture")) mode_calib_capture(argc > 6 ? argv[6] : "build/calibration-rig/doppel-calib",
+								    argc > 5 ? argv[5] : "build/firmware/doppel-capctl");
 	else if (!strcmp(argv[2], "multicast")) {
 		if (mode_multicast() == 77)
 			return 77;

@@ -82,10 +82,15 @@ if(TARGET doppel_sanitized_tests)
 endif()
 # doppel-calib capture against the daemon (only where calibration-rig is built).
 if(TARGET doppel-calib)
+  # The calibration tests' synthetic booth, rendered as a frame folder.
+  add_executable(capd_board_views capd_board_views.cpp)
+  target_link_libraries(capd_board_views PRIVATE calib_test_scene)
+  target_include_directories(capd_board_views PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/calibration-rig)
+  doppel_warnings(capd_board_views)
   add_test(NAME firmware_capd_calib-capture
     COMMAND firmware_capd_daemon_test $<TARGET_FILE:doppel-capd> calib-capture
             ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/capd $<TARGET_FILE:doppel-sim-booth>
-            $<TARGET_FILE:doppel-capctl> $<TARGET_FILE:doppel-calib>
+            $<TARGET_FILE:doppel-capctl> $<TARGET_FILE:doppel-calib> $<TARGET_FILE:capd_board_views>
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(firmware_capd_calib-capture PROPERTIES LABELS firmware TIMEOUT 60 RUN_SERIAL ON
     SKIP_RETURN_CODE 77)

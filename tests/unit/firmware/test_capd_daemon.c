@@ -5,7 +5,7 @@
  * bus (commands in, heartbeat and status out), and the control channel (bad auth, replays and malformed messages change
  * nothing). Each mode is one ctest test of a few seconds:
  *
- *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH [DOPPEL_CAPCTL [DOPPEL_CALIB]]]]
+ *   test_capd_daemon DOPPEL_CAPD MODE [FIXTURES [DOPPEL_SIM_BOOTH [DOPPEL_CAPCTL [DOPPEL_CALIB [BOARD_VIEWS]]]]]
  */
 #include <errno.h>
 #include <fcntl.h>
@@ -987,7 +987,7 @@ static void mode_capctl(const char *capctl)
 /* doppel-calib capture against the sim daemon: the frame folder fills, the
  * coverage lines come, and with no board in the sim's views it says what
  * is missing and exits 1. */
-static void mode_calib_capture(const char *calib, const char *capctl)
+static void mode_calib_capture(const char *calib, const char *capctl, const char *views_tool)
 {
 	char keyf[400], listen_s[64], dest[64], dir[400], board[400], cmd[2400], out[480];
 	int port = 0, ufd = udp_bind(&port), cport;
@@ -1016,8 +1016,10 @@ static void mode_calib_capture(const char *calib, const char *capctl)
 	snprintf(out, sizeof(out), "%s/capture.out", tmp);
 	snprintf(cmd, sizeof(cmd), "cd %s && %s board --out %s >/dev/null", tmp, calib, board);
 	CHECK(system(cmd) == 0, "doppel-calib board");
+	char cal[480];
+	snprintf(cal, sizeof(cal), "%s/rig.json", tmp);
 	pid_t pid = spawn("calib_capture", ARGS("--camera", "sim", "--dest", dest, "--control", listen_s, "--key", keyf,
-						"--seconds", "5"));
+						"--seconds", "5", "--write-calibration", cal));
 	close(tcp_connect(cport));
 	snprintf(cmd, sizeof(cmd), "%s capture --board %s.json --out %s --views 3 --interval 0.1 --connect %s --key %s "
 		 "--capctl %s >%s 2>&1", calib, board, dir, listen_s, keyf, capctl, out);
@@ -1035,6 +1037,36 @@ static void mode_calib_capture(const char *calib, const char *capctl)
 		}
 	free(o);
 	CHECK_EQ(wait_exit(pid, 8), 0, "daemon exit code");
+	if (views_tool) {
+		/* With the board in view: the calibration tests' synthetic booth
+		 * played in a loop by the images backend. */
+		char bdir[480] = "";
+		FILE *pp = popen(views_tool, "r");
+		CHECK(pp && fgets(bdir, sizeof(bdir), pp) && pclose(pp) == 0, "render the synthetic booth");
+		bdir[strcspn(bdir, "\n")] = '\0';
+		snprintf(dir, sizeof(dir), "%s/views2", tmp);
+		pid = spawn("calib_capture2", ARGS("--frames", bdir, "--calibration", cal, "--set", "camera.loop=1", "--dest",
+						   dest, "--control", listen_s, "--key", keyf, "--seconds", "6"));
+		close(tcp_connect(cport));
+		snprintf(cmd, sizeof(cmd),
+			 "%s capture --board %s/board.json --out %s --views 6 --interval 0.05 --connect %s --key %s "
+			 "--capctl %s >%s 2>&1",
+			 calib, bdir, dir, listen_s, keyf, capctl, out);
+		rc = system(cmd);
+		o = slurp(out);
+		CHECK(WIFEXITED(rc) && WEXITSTATUS(rc) <= 1, "capture with the board: exit %d: %s", WEXITSTATUS(rc), o);
+		int seen = 0;
+		for (int c = 0; c < 3; c++) {
+			char want[64];
+			snprintf(want, sizeof(want), "cam%d saw the board in ", c);
+			const char *p = strstr(o, want);
+			seen += p && atoi(p + strlen(want)) > 0;
+		}
+		CHECK(seen == 3, "every camera saw the board in some view (%d of 3): %s", seen, o);
+		CHECK(strstr(o, " tags [") && strstr(o, "#"), "coverage maps with tags");
+		free(o);
+		CHECK_EQ(wait_exit(pid, 8), 0, "images daemon exit code");
+	}
 	close(ufd);
 }
 
@@ -1077,7 +1109,8 @@ int main(int argc, char **argv)
 	else if (!strcmp(argv[2], "bus")) mode_bus();
 	else if (!strcmp(argv[2], "images")) mode_images(argc > 4 ? argv[4] : "build/firmware/doppel-sim-booth");
 	else if (!strcmp(argv[2], "calib-capture")) mode_calib_capture(argc > 6 ? argv[6] : "build/calibration-rig/doppel-calib",
-								    argc > 5 ? argv[5] : "build/firmware/doppel-capctl");
+								    argc > 5 ? argv[5] : "build/firmware/doppel-capctl",
+								    argc > 7 ? argv[7] : NULL);
 	else if (!strcmp(argv[2], "multicast")) {
 		if (mode_multicast() == 77)
 			return 77;

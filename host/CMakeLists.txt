@@ -52,3 +52,23 @@ doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS dopp
 if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
+
+# render/: the OpenGL 3.3 renderer and the HUD (doppel::render), and
+# doppel-render, which draws recorded postures. GL entry points come from
+# glvnd's libOpenGL (no loader), contexts from EGL (headless) or GLFW.
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(glfw3 3.3 REQUIRED)
+find_package(PNG REQUIRED)
+pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+doppel_add_library(render
+  SOURCES src/render/camera_math.cpp src/render/follow_camera.cpp src/render/scene_geometry.cpp
+          src/render/image.cpp src/render/context.cpp src/render/renderer.cpp src/render/hud.cpp
+          src/render/video_writer.cpp src/render/posture_scene.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::io doppel::model
+  PRIVATE_LIBS OpenGL::OpenGL OpenGL::EGL glfw PkgConfig::IMGUI PNG::PNG ${CMAKE_DL_LIBS})
+add_executable(doppel-render apps/doppel_render.cpp)
+target_compile_definitions(doppel-render PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_link_libraries(doppel-render PRIVATE doppel::render doppel::io doppel::model glfw)
+doppel_warnings(doppel-render)
+doppel_add_benchmark(bench_render SOURCES bench/bench_render.cpp LIBS doppel::render doppel::model)

@@ -1,0 +1,572 @@
+// render/renderer.cpp - see renderer.hpp. The GL side: shaders, buffers,
+// the shadow pass and the main pass. What to draw comes from
+// buildSceneGeometry() (pure) and the HUD from hud.cpp.
+#include "render/renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "render/camera_math.hpp"
+#include "render/context.hpp"
+#include "render/gl.hpp"
+#include "render/hud.hpp"
+#include "render/render_error.hpp"
+#include "render/scene_geometry.hpp"
+
+namespace doppel::render {
+
+namespace {
+
+// ---- shaders ---------------------------------------------------------------
+
+const char *kCapsuleVs = R"(#version 330 core
+layout(location = 0) in vec3 a_dir;
+layout(location = 1) in float a_end;
+layout(location = 2) in vec3 i_a;
+layout(location = 3) in vec3 i_b;
+layout(location = 4) in float i_radius;
+layout(location = 5) in vec4 i_colour;
+uniform mat4 u_viewProj;
+uniform mat4 u_lightViewProj;
+out vec3 v_world;
+out vec3 v_normal;
+out vec4 v_colour;
+out vec4 v_light;
+void main() {
+	vec3 axis = i_b - i_a;
+	float len = length(axis);
+	vec3 y = len > 1e-6 ? axis / len : vec3(0.0, 1.0, 0.0);
+	vec3 h = abs(y.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);
+	vec3 x = normalize(cross(h, y));
+	vec3 z = cross(x, y);
+	vec3 n = x * a_dir.x + y * a_dir.y + z * a_dir.z;
+	vec3 p = mix(i_a, i_b, a_end) + i_radius * n;
+	v_world = p;
+	v_normal = n;
+	v_colour = i_colour;
+	v_light = u_lightViewProj * vec4(p, 1.0);
+	gl_Position = u_viewProj * vec4(p, 1.0);
+}
+)";
+
+// Shared by the lit fragment shaders: soft shadow lookup (8 hardware-PCF taps
+// on a rotated Poisson disc) and distance fog into the horizon colour.
+const char *kLightingGlsl = R"(
+uniform sampler2DShadow u_shadow;
+uniform float u_shadowTexel;
+uniform vec3 u_lightDir;
+uniform vec3 u_eye;
+uniform vec3 u_horizon;
+uniform float u_fogDensity;
+const vec2 kDisc[8] = vec2[8](
+	vec2(-0.613, 0.617), vec2(0.170, -0.040), vec2(-0.299, -0.791), vec2(0.645, 0.493),
+	vec2(-0.651, -0.142), vec2(0.421, -0.607), vec2(-0.053, 0.983), vec2(0.952, -0.105));
+float shadowAt(vec4 lp, float bias) {
+	vec3 p = lp.xyz / lp.w * 0.5 + 0.5;
+	if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0)
+		return 1.0;
+	float a = fract(sin(dot(gl_FragCoord.xy, vec2(12.9898, 78.233))) * 43758.5453) * 6.2831853;
+	mat2 rot = mat2(cos(a), sin(a), -sin(a), cos(a));
+	float s = 0.0;
+	for (int i = 0; i < 8; ++i)
+		s += texture(u_shadow, vec3(p.xy + rot * kDisc[i] * (2.2 * u_shadowTexel), p.z - bias));
+	return s / 8.0;
+}
+vec3 fogged(vec3 c, vec3 world) {
+	float d = length(world - u_eye);
+	float f = 1.0 - exp(-u_fogDensity * d * d);
+	return mix(c, u_horizon, clamp(f, 0.0, 1.0));
+}
+vec4 toScreen(vec3 c, float alpha) { return vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), alpha); }
+)";
+
+const char *kCapsuleFsHead = R"(#version 330 core
+in vec3 v_world;
+in vec3 v_normal;
+in vec4 v_colour;
+in vec4 v_light;
+uniform float u_alpha;
+out vec4 o_colour;
+)";
+
+const char *kCapsuleFsBody = R"(
+void main() {
+	vec3 n = normalize(v_normal);
+	vec3 v = normalize(u_eye - v_world);
+	float ndl = dot(n, u_lightDir);
+	float sh = ndl > 0.0 ? shadowAt(v_light, 0.0015) : 0.0;
+	vec3 base = v_colour.rgb;
+	vec3 ambient = mix(vec3(0.20, 0.19, 0.18), vec3(0.42, 0.46, 0.55), n.y * 0.5 + 0.5);
+	vec3 h = normalize(u_lightDir + v);
+	float spec = pow(max(dot(n, h), 0.0), 40.0) * 0.35;
+	float rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.30;
+	vec3 lit = base * (ambient + vec3(1.0, 0.96, 0.90) * max(ndl, 0.0) * sh) + vec3(spec * sh) + base * rim;
+	vec3 c = mix(lit, base * 1.1, v_colour.a);
+	o_colour = toScreen(fogged(c, v_world), u_alpha);
+}
+)";
+
+const char *kDepthFs = R"(#version 330 core
+void main() {}
+)";
+
+const char *kFloorVs = R"(#version 330 core
+layout(location = 0) in vec2 a_xz;
+uniform mat4 u_viewProj;
+uniform mat4 u_lightViewProj;
+uniform float u_y;
+out vec3 v_world;
+out vec4 v_light;
+void main() {
+	vec3 p = vec3(a_xz.x, u_y, a_xz.y);
+	v_world = p;
+	v_light = u_lightViewProj * vec4(p, 1.0);
+	gl_Position = u_viewProj * vec4(p, 1.0);
+}
+)";
+
+const char *kFloorFsHead = R"(#version 330 core
+in vec3 v_world;
+in vec4 v_light;
+uniform vec4 u_tint;
+out vec4 o_colour;
+float gridLine(vec2 p, float cell, float width) {
+	vec2 q = p / cell;
+	vec2 d = abs(fract(q - 0.5) - 0.5) / fwidth(q);
+	return 1.0 - clamp(min(d.x, d.y) - width, 0.0, 1.0);
+}
+)";
+
+const char *kFloorFsBody = R"(
+void main() {
+	vec2 p = v_world.xz;
+	vec3 c = vec3(0.46, 0.48, 0.50);
+	// Fine lines every 0.5 m, strong ones every metre, the axes through the
+	// capture-area centre tinted (x red, z blue).
+	c = mix(c, vec3(0.36, 0.37, 0.39), gridLine(p, 0.5, 0.0) * 0.6);
+	c = mix(c, vec3(0.25, 0.26, 0.28), gridLine(p, 1.0, 0.5));
+	float ax = 1.0 - clamp(abs(p.y) / fwidth(p.y) - 0.8, 0.0, 1.0);
+	float az = 1.0 - clamp(abs(p.x) / fwidth(p.x) - 0.8, 0.0, 1.0);
+	c = mix(c, vec3(0.62, 0.20, 0.18), ax);
+	c = mix(c, vec3(0.18, 0.28, 0.62), az);
+	float sh = shadowAt(v_light, 0.0008);
+	vec3 lit = c * (vec3(0.42, 0.44, 0.50) + vec3(1.0, 0.96, 0.90) * u_lightDir.y * sh * 0.85);
+	if (u_tint.a > 0.0) {
+		o_colour = toScreen(u_tint.rgb, u_tint.a);
+		return;
+	}
+	o_colour = toScreen(fogged(lit, v_world), 1.0);
+}
+)";
+
+const char *kSkyVs = R"(#version 330 core
+out float v_t;
+void main() {
+	vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
+	v_t = p.y * 0.5 + 0.5;
+	gl_Position = vec4(p, 0.999999, 1.0);
+}
+)";
+
+const char *kSkyFs = R"(#version 330 core
+in float v_t;
+uniform vec3 u_horizon;
+uniform vec3 u_zenith;
+out vec4 o_colour;
+void main() {
+	vec3 c = mix(u_horizon, u_zenith, clamp(v_t, 0.0, 1.0));
+	o_colour = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
+}
+)";
+
+GLuint compile(GLenum type, const std::string &src, const char *name)
+{
+	GLuint s = glCreateShader(type);
+	const char *p = src.c_str();
+	glShaderSource(s, 1, &p, nullptr);
+	glCompileShader(s);
+	GLint ok = 0;
+	glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+	if (!ok) {
+		char log[2048] = {};
+		glGetShaderInfoLog(s, sizeof log - 1, nullptr, log);
+		glDeleteShader(s);
+		for (char *c = log; *c; ++c)
+			if (*c == '\n')
+				*c = ' ';
+		throw RenderError(std::string("shader ") + name + ": " + log);
+	}
+	return s;
+}
+
+GLuint link(const std::string &vs, const std::string &fs, const char *name)
+{
+	GLuint v = compile(GL_VERTEX_SHADER, vs, name);
+	GLuint f = compile(GL_FRAGMENT_SHADER, fs, name);
+	GLuint p = glCreateProgram();
+	glAttachShader(p, v);
+	glAttachShader(p, f);
+	glLinkProgram(p);
+	glDeleteShader(v);
+	glDeleteShader(f);
+	GLint ok = 0;
+	glGetProgramiv(p, GL_LINK_STATUS, &ok);
+	if (!ok) {
+		char log[2048] = {};
+		glGetProgramInfoLog(p, sizeof log - 1, nullptr, log);
+		glDeleteProgram(p);
+		throw RenderError(std::string("program ") + name + ": " + log);
+	}
+	return p;
+}
+
+void setMat(GLuint prog, const char *name, const glm::mat4 &m)
+{
+	glUniformMatrix4fv(glGetUniformLocation(prog, name), 1, GL_FALSE, glm::value_ptr(m));
+}
+
+void setVec3(GLuint prog, const char *name, const glm::vec3 &v)
+{
+	glUniform3f(glGetUniformLocation(prog, name), v.x, v.y, v.z);
+}
+
+void setFloat(GLuint prog, const char *name, float v) { glUniform1f(glGetUniformLocation(prog, name), v); }
+
+const glm::vec3 kHorizon(0.62f, 0.66f, 0.72f);
+const glm::vec3 kZenith(0.20f, 0.30f, 0.48f);
+const float kFloorHalf = 40.0f;
+
+} // namespace
+
+struct Renderer::Impl {
+	RendererOptions options;
+	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, skyProg = 0;
+	GLuint capsuleVao = 0, capsuleVbo = 0, capsuleIbo = 0, instanceVbo = 0;
+	GLsizei capsuleIndexCount = 0;
+	GLuint floorVao = 0, floorVbo = 0;
+	GLuint polyVao = 0, polyVbo = 0;
+	GLuint skyVao = 0;
+	GLuint shadowTex = 0, shadowFbo = 0;
+	std::unique_ptr<Hud> hud;
+
+	void drawCapsules(const std::vector<CapsuleInstance> &inst)
+	{
+		if (inst.empty())
+			return;
+		glBindBuffer(GL_ARRAY_BUFFER, instanceVbo);
+		glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(inst.size() * sizeof(CapsuleInstance)), inst.data(), GL_STREAM_DRAW);
+		glBindVertexArray(capsuleVao);
+		glDrawElementsInstanced(GL_TRIANGLES, capsuleIndexCount, GL_UNSIGNED_INT, nullptr, GLsizei(inst.size()));
+	}
+};
+
+Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
+{
+	Impl &m = *impl_;
+	m.options = options;
+	m.options.shadowMapSize = std::clamp(options.shadowMapSize, 256, 4096);
+	std::string lighting = kLightingGlsl;
+	m.capsuleProg = link(kCapsuleVs, std::string(kCapsuleFsHead) + lighting + kCapsuleFsBody, "capsule");
+	m.depthProg = link(kCapsuleVs, kDepthFs, "shadow depth");
+	m.floorProg = link(kFloorVs, std::string(kFloorFsHead) + lighting + kFloorFsBody, "floor");
+	m.skyProg = link(kSkyVs, kSkyFs, "sky");
+
+	CapsuleMesh mesh = makeCapsuleMesh(20, 6);
+	m.capsuleIndexCount = GLsizei(mesh.indices.size());
+	glGenVertexArrays(1, &m.capsuleVao);
+	glBindVertexArray(m.capsuleVao);
+	glGenBuffers(1, &m.capsuleVbo);
+	glBindBuffer(GL_ARRAY_BUFFER, m.capsuleVbo);
+	glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(mesh.vertices.size() * sizeof(CapsuleMesh::Vertex)), mesh.vertices.data(),
+		     GL_STATIC_DRAW);
+	glEnableVertexAttribArray(0);
+	glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(CapsuleMesh::Vertex), nullptr);
+	glEnableVertexAttribArray(1);
+	glVertexAttribPointer(1, 1, GL_FLOAT, GL_FALSE, sizeof(CapsuleMesh::Vertex),
+			      reinterpret_cast<void *>(offsetof(CapsuleMesh::Vertex, end)));
+	glGenBuffers(1, &m.capsuleIbo);
+	glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.capsuleIbo);
+	glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(mesh.indices.size() * sizeof(uint32_t)), mesh.indices.data(),
+		     GL_STATIC_DRAW);
+	glGenBuffers(1, &m.instanceVbo);
+	glBindBuffer(GL_ARRAY_BUFFER, m.instanceVbo);
+	const GLsizei stride = sizeof(CapsuleInstance);
+	struct Attr {
+		GLuint loc;
+		GLint n;
+		size_t off;
+	};
+	for (Attr a : {Attr{2, 3, offsetof(CapsuleInstance, a)}, Attr{3, 3, offsetof(CapsuleInstance, b)},
+		       Attr{4, 1, offsetof(CapsuleInstance, radius)}, Attr{5, 4, offsetof(CapsuleInstance, colour)}}) {
+		glEnableVertexAttribArray(a.loc);
+		glVertexAttribPointer(a.loc, a.n, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<void *>(a.off));
+		glVertexAttribDivisor(a.loc, 1);
+	}
+
+	const float quad[] = {-kFloorHalf, -kFloorHalf, kFloorHalf, -kFloorHalf, kFloorHalf, kFloorHalf,
+			      -kFloorHalf, -kFloorHalf, kFloorHalf, kFloorHalf, -kFloorHalf, kFloorHalf};
+	glGenVertexArrays(1, &m.floorVao);
+	glBindVertexArray(m.floorVao);
+	glGenBuffers(1, &m.floorVbo);
+	glBindBuffer(GL_ARRAY_BUFFER, m.floorVbo);
+	glBufferData(GL_ARRAY_BUFFER, sizeof quad, quad, GL_STATIC_DRAW);
+	glEnableVertexAttribArray(0);
+	glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
+
+	// The support polygon goes through the floor program (u_tint set),
+	// from x, y, z triangles: only x and z are read.
+	glGenVertexArrays(1, &m.polyVao);
+	glBindVertexArray(m.polyVao);
+	glGenBuffers(1, &m.polyVbo);
+	glBindBuffer(GL_ARRAY_BUFFER, m.polyVbo);
+	glEnableVertexAttribArray(0);
+	glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
+	glGenVertexArrays(1, &m.skyVao);
+	glBindVertexArray(0);
+
+	glGenTextures(1, &m.shadowTex);
+	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
+	glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, m.options.shadowMapSize, m.options.shadowMapSize, 0,
+		     GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+	glGenFramebuffers(1, &m.shadowFbo);
+	glBindFramebuffer(GL_FRAMEBUFFER, m.shadowFbo);
+	glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, m.shadowTex, 0);
+	glDrawBuffer(GL_NONE);
+	glReadBuffer(GL_NONE);
+	if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+		throw RenderError("renderer: shadow-map framebuffer incomplete");
+	glBindFramebuffer(GL_FRAMEBUFFER, 0);
+
+	m.hud = std::make_unique<Hud>(m.options.fontPath);
+	if (GLenum e = glGetError(); e != GL_NO_ERROR)
+		throw RenderError("renderer: GL error 0x" + std::to_string(e) + " while setting up");
+}
+
+Renderer::~Renderer()
+{
+	Impl &m = *impl_;
+	m.hud.reset();
+	glDeleteProgram(m.capsuleProg);
+	glDeleteProgram(m.depthProg);
+	glDeleteProgram(m.floorProg);
+	glDeleteProgram(m.skyProg);
+	GLuint buffers[] = {m.capsuleVbo, m.capsuleIbo, m.instanceVbo, m.floorVbo, m.polyVbo};
+	glDeleteBuffers(5, buffers);
+	GLuint vaos[] = {m.capsuleVao, m.floorVao, m.polyVao, m.skyVao};
+	glDeleteVertexArrays(4, vaos);
+	glDeleteFramebuffers(1, &m.shadowFbo);
+	glDeleteTextures(1, &m.shadowTex);
+}
+
+HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
+{
+	Impl &m = *impl_;
+	if (target.width < 1 || target.height < 1)
+		throw RenderError("renderer: empty render target");
+	SceneGeometry geo = buildSceneGeometry(frame);
+
+	// Light: from the upper left behind the player, fitted to the bodies.
+	const glm::vec3 lightDir = glm::normalize(glm::vec3(0.45f, 1.0f, -0.35f));
+	glm::vec3 lo(1e9f), hi(-1e9f);
+	for (const CapsuleInstance &k : geo.bodies)
+		for (const float *p : {k.a, k.b}) {
+			glm::vec3 v(p[0], p[1], p[2]);
+			lo = glm::min(lo, v - k.radius);
+			hi = glm::max(hi, v + k.radius);
+		}
+	if (geo.bodies.empty())
+		lo = glm::vec3(-1.0f), hi = glm::vec3(1.0f);
+	glm::vec3 centre = (lo + hi) * 0.5f;
+	float radius = glm::length(hi - lo) * 0.5f + 0.25f;
+	glm::mat4 lightView = glm::lookAt(centre + lightDir * (radius + 10.0f), centre, glm::vec3(0.0f, 1.0f, 0.0f));
+	glm::mat4 lightProj = glm::ortho(-radius, radius, -radius, radius, 0.1f, 2.0f * radius + 30.0f);
+	glm::mat4 lightViewProj = lightProj * lightView;
+
+	const double aspect = double(target.width) / double(target.height);
+	glm::mat4 viewProj = glm::mat4(projectionMatrix(frame.camera, aspect) * viewMatrix(frame.camera));
+	glm::vec3 eye = glm::vec3(frame.camera.eye);
+
+	// Shadow pass.
+	glBindFramebuffer(GL_FRAMEBUFFER, m.shadowFbo);
+	glViewport(0, 0, m.options.shadowMapSize, m.options.shadowMapSize);
+	glEnable(GL_DEPTH_TEST);
+	glDepthMask(GL_TRUE);
+	glDepthFunc(GL_LESS);
+	glDisable(GL_BLEND);
+	glDisable(GL_SCISSOR_TEST);
+	glClear(GL_DEPTH_BUFFER_BIT);
+	glEnable(GL_CULL_FACE);
+	glCullFace(GL_BACK);
+	glEnable(GL_POLYGON_OFFSET_FILL);
+	glPolygonOffset(1.5f, 3.0f);
+	glUseProgram(m.depthProg);
+	setMat(m.depthProg, "u_viewProj", lightViewProj);
+	setMat(m.depthProg, "u_lightViewProj", lightViewProj);
+	m.drawCapsules(geo.bodies);
+	glDisable(GL_POLYGON_OFFSET_FILL);
+
+	// Main pass.
+	glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer);
+	glViewport(0, 0, target.width, target.height);
+	glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+	glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+	glActiveTexture(GL_TEXTURE0);
+	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
+
+	glDisable(GL_DEPTH_TEST);
+	glDepthMask(GL_FALSE);
+	glUseProgram(m.skyProg);
+	setVec3(m.skyProg, "u_horizon", kHorizon);
+	setVec3(m.skyProg, "u_zenith", kZenith);
+	glBindVertexArray(m.skyVao);
+	glDrawArrays(GL_TRIANGLES, 0, 3);
+	glEnable(GL_DEPTH_TEST);
+	glDepthMask(GL_TRUE);
+
+	auto setLighting = [&](GLuint prog) {
+		glUseProgram(prog);
+		setMat(prog, "u_viewProj", viewProj);
+		setMat(prog, "u_lightViewProj", lightViewProj);
+		glUniform1i(glGetUniformLocation(prog, "u_shadow"), 0);
+		setFloat(prog, "u_shadowTexel", 1.0f / float(m.options.shadowMapSize));
+		setVec3(prog, "u_lightDir", lightDir);
+		setVec3(prog, "u_eye", eye);
+		setVec3(prog, "u_horizon", kHorizon);
+		setFloat(prog, "u_fogDensity", 0.0009f);
+	};
+
+	// Bodies first: they cover the floor behind them, which then costs no
+	// shading (the floor is the most expensive thing per pixel).
+	setLighting(m.capsuleProg);
+	setFloat(m.capsuleProg, "u_alpha", 1.0f);
+	m.drawCapsules(geo.bodies);
+
+	glDisable(GL_CULL_FACE);
+	setLighting(m.floorProg);
+	setFloat(m.floorProg, "u_y", 0.0f);
+	glUniform4f(glGetUniformLocation(m.floorProg, "u_tint"), 0.0f, 0.0f, 0.0f, 0.0f);
+	glBindVertexArray(m.floorVao);
+	glDrawArrays(GL_TRIANGLES, 0, 6);
+
+	glEnable(GL_BLEND);
+	glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+	if (!geo.floorTriangles.empty()) {
+		glDepthMask(GL_FALSE);
+		setFloat(m.floorProg, "u_y", 0.003f);
+		glUniform4fv(glGetUniformLocation(m.floorProg, "u_tint"), 1, geo.floorColour);
+		glBindBuffer(GL_ARRAY_BUFFER, m.polyVbo);
+		glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(geo.floorTriangles.size() * sizeof(float)),
+			     geo.floorTriangles.data(), GL_STREAM_DRAW);
+		glBindVertexArray(m.polyVao);
+		glDrawArrays(GL_TRIANGLES, 0, GLsizei(geo.floorTriangles.size() / 3));
+		glDepthMask(GL_TRUE);
+	}
+	if (!geo.overlays.empty()) {
+		// Overlays show through the bodies: faint where hidden, then solid
+		// where in front.
+		glEnable(GL_CULL_FACE);
+		setLighting(m.capsuleProg);
+		glDepthMask(GL_FALSE);
+		glDepthFunc(GL_GREATER);
+		setFloat(m.capsuleProg, "u_alpha", 0.35f);
+		m.drawCapsules(geo.overlays);
+		glDepthMask(GL_TRUE);
+		glDepthFunc(GL_LESS);
+		setFloat(m.capsuleProg, "u_alpha", 1.0f);
+		m.drawCapsules(geo.overlays);
+	}
+	glDisable(GL_BLEND);
+	glDisable(GL_CULL_FACE);
+	glBindVertexArray(0);
+
+	HudLayout layout = m.hud->draw(frame, target);
+	glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer);
+	return layout;
+}
+
+OffscreenTarget::OffscreenTarget(int width, int height) : width_(width), height_(height)
+{
+	if (width < 1 || height < 1 || width > 8192 || height > 8192)
+		throw RenderError("offscreen target: size " + std::to_string(width) + "x" + std::to_string(height) +
+				  " outside 1..8192");
+	glGenFramebuffers(1, &fbo_);
+	glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
+	glGenRenderbuffers(1, &colour_);
+	glBindRenderbuffer(GL_RENDERBUFFER, colour_);
+	glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+	glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_);
+	glGenRenderbuffers(1, &depth_);
+	glBindRenderbuffer(GL_RENDERBUFFER, depth_);
+	glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+	glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+	GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+	glBindFramebuffer(GL_FRAMEBUFFER, 0);
+	if (status != GL_FRAMEBUFFER_COMPLETE)
+		throw RenderError("offscreen target: framebuffer incomplete (status 0x" + std::to_string(status) + ")");
+}
+
+OffscreenTarget::~OffscreenTarget()
+{
+	glDeleteFramebuffers(1, &fbo_);
+	glDeleteRenderbuffers(1, &colour_);
+	glDeleteRenderbuffers(1, &depth_);
+}
+
+Image OffscreenTarget::read() const
+{
+	Image img(width_, height_);
+	glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
+	glReadBuffer(GL_COLOR_ATTACHMENT0);
+	glPixelStorei(GL_PACK_ALIGNMENT, 1);
+	std::vector<uint8_t> flipped(img.rgba.size());
+	glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, flipped.data());
+	// GL's rows run bottom to top.
+	size_t row = size_t(width_) * 4;
+	for (int y = 0; y < height_; ++y)
+		std::memcpy(img.at(0, y), flipped.data() + size_t(height_ - 1 - y) * row, row);
+	return img;
+}
+
+HeadlessRenderer::HeadlessRenderer(int width, int height, const RendererOptions &options)
+	: width_(width), height_(height)
+{
+	context_ = HeadlessContext::create();
+	renderer_ = std::make_unique<Renderer>(options);
+	target_ = std::make_unique<OffscreenTarget>(width, height);
+}
+
+HeadlessRenderer::~HeadlessRenderer()
+{
+	// GL objects go before the context that holds them.
+	target_.reset();
+	renderer_.reset();
+	context_.reset();
+}
+
+Image HeadlessRenderer::render(const Frame &frame, HudLayout *layout)
+{
+	HudLayout l = renderer_->draw(frame, target_->target());
+	if (layout)
+		*layout = l;
+	return target_->read();
+}
+
+void HeadlessRenderer::drawOnly(const Frame &frame)
+{
+	renderer_->draw(frame, target_->target());
+	glFinish();
+}
+
+const std::string &HeadlessRenderer::description() const { return context_->description(); }
+
+} // namespace doppel::render

@@ -1,0 +1,58 @@
+// render/scene_geometry.hpp - what the renderer sends to the GPU, worked out
+// from a Frame on the CPU: the capsule mesh, one instance per capsule-shaped
+// thing (body segments, markers, overlay spheres and sticks) and the floor
+// polygons. Pure functions; the GL side (renderer.cpp) only uploads them.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "render/frame.hpp"
+
+namespace doppel::render {
+
+// A unit capsule around +Y: each vertex has a unit direction (the normal)
+// and end = 0 (the sphere at a) or 1 (the sphere at b). The vertex shader
+// places it at mix(a, b, end) + radius * basis * dir, so one mesh draws
+// every capsule and sphere whatever its length and radius.
+struct CapsuleMesh {
+	struct Vertex {
+		float dir[3];
+		float end;
+	};
+	std::vector<Vertex> vertices;
+	std::vector<uint32_t> indices; // triangles, counter-clockwise seen from outside
+};
+// slices around the axis (>= 3), stacks per half-sphere (>= 1).
+CapsuleMesh makeCapsuleMesh(int slices, int stacks);
+
+// One capsule to draw. colour is linear RGB; emissive in [0, 1] mixes
+// shading towards the flat colour (overlays are drawn mostly flat).
+struct CapsuleInstance {
+	float a[3];
+	float b[3];
+	float radius;
+	float colour[3];
+	float emissive;
+};
+
+// Which pass draws an instance: the bodies cast shadows and are depth
+// tested; overlays are drawn on top (a faint pass where hidden).
+struct SceneGeometry {
+	std::vector<CapsuleInstance> bodies;
+	std::vector<CapsuleInstance> overlays;
+	// Translucent triangles on the floor (support polygon): x, y, z per
+	// vertex, three vertices per triangle, one colour.
+	std::vector<float> floorTriangles;
+	float floorColour[4] = {0, 0, 0, 0};
+};
+
+// Segment colour of a character: the base colour, the left side lighter
+// than the right, the head a little lighter still, then tinted by the part
+// weights when the weights overlay is on.
+SceneGeometry buildSceneGeometry(const Frame &frame);
+
+// Colour of a weight on the overlay ramp (0: cool grey, 1: orange).
+Colour weightColour(float w);
+
+} // namespace doppel::render

@@ -53,8 +53,9 @@ void main() {
 }
 )";
 
-// Shared by the lit fragment shaders: soft shadow lookup (8 hardware-PCF taps
-// on a rotated Poisson disc) and distance fog into the horizon colour.
+// Shared by the lit fragment shaders: soft shadow lookup (4 hardware-PCF
+// taps, each a bilinear 2x2 comparison, so 16 texels in a 4-texel-wide
+// footprint) and distance fog into the horizon colour.
 const char *kLightingGlsl = R"(
 uniform sampler2DShadow u_shadow;
 uniform float u_shadowTexel;
@@ -62,26 +63,32 @@ uniform vec3 u_lightDir;
 uniform vec3 u_eye;
 uniform vec3 u_horizon;
 uniform float u_fogDensity;
-const vec2 kDisc[8] = vec2[8](
-	vec2(-0.613, 0.617), vec2(0.170, -0.040), vec2(-0.299, -0.791), vec2(0.645, 0.493),
-	vec2(-0.651, -0.142), vec2(0.421, -0.607), vec2(-0.053, 0.983), vec2(0.952, -0.105));
 float shadowAt(vec4 lp, float bias) {
 	vec3 p = lp.xyz / lp.w * 0.5 + 0.5;
 	if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0)
 		return 1.0;
-	float a = fract(sin(dot(gl_FragCoord.xy, vec2(12.9898, 78.233))) * 43758.5453) * 6.2831853;
-	mat2 rot = mat2(cos(a), sin(a), -sin(a), cos(a));
-	float s = 0.0;
-	for (int i = 0; i < 8; ++i)
-		s += texture(u_shadow, vec3(p.xy + rot * kDisc[i] * (2.2 * u_shadowTexel), p.z - bias));
-	return s / 8.0;
+	float o = 1.5 * u_shadowTexel;
+	float z = p.z - bias;
+	float s = texture(u_shadow, vec3(p.xy + vec2(-o, -o), z)) + texture(u_shadow, vec3(p.xy + vec2(o, -o), z)) +
+		  texture(u_shadow, vec3(p.xy + vec2(-o, o), z)) + texture(u_shadow, vec3(p.xy + vec2(o, o), z));
+	return s * 0.25;
 }
+// One bilinear PCF tap: for the bodies, whose own shadows are small on screen.
+float shadowAt1(vec4 lp, float bias) {
+	vec3 p = lp.xyz / lp.w * 0.5 + 0.5;
+	if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0)
+		return 1.0;
+	return texture(u_shadow, vec3(p.xy, p.z - bias));
+}
+// Costs are per pixel on a software rasteriser: no exp() or pow() here.
 vec3 fogged(vec3 c, vec3 world) {
-	float d = length(world - u_eye);
-	float f = 1.0 - exp(-u_fogDensity * d * d);
-	return mix(c, u_horizon, clamp(f, 0.0, 1.0));
+	vec3 d = world - u_eye;
+	float k = u_fogDensity * dot(d, d);
+	return mix(c, u_horizon, k / (1.0 + k));
 }
-vec4 toScreen(vec3 c, float alpha) { return vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), alpha); }
+// Gamma 2 (sqrt) instead of the sRGB curve: within a few levels of it and a
+// fraction of the cost.
+vec4 toScreen(vec3 c, float alpha) { return vec4(sqrt(clamp(c, 0.0, 1.0)), alpha); }
 )";
 
 const char *kCapsuleFsHead = R"(#version 330 core
@@ -98,12 +105,15 @@ void main() {
 	vec3 n = normalize(v_normal);
 	vec3 v = normalize(u_eye - v_world);
 	float ndl = dot(n, u_lightDir);
-	float sh = ndl > 0.0 ? shadowAt(v_light, 0.0015) : 0.0;
+	float sh = ndl > 0.0 ? shadowAt1(v_light, 0.0015) : 0.0;
 	vec3 base = v_colour.rgb;
 	vec3 ambient = mix(vec3(0.20, 0.19, 0.18), vec3(0.42, 0.46, 0.55), n.y * 0.5 + 0.5);
 	vec3 h = normalize(u_lightDir + v);
-	float spec = pow(max(dot(n, h), 0.0), 40.0) * 0.35;
-	float rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.30;
+	float sp = max(dot(n, h), 0.0);
+	sp *= sp; sp *= sp; sp *= sp; sp *= sp; sp *= sp; // ^32
+	float spec = sp * 0.35;
+	float ri = 1.0 - max(dot(n, v), 0.0);
+	float rim = ri * ri * ri * 0.30;
 	vec3 lit = base * (ambient + vec3(1.0, 0.96, 0.90) * max(ndl, 0.0) * sh) + vec3(spec * sh) + base * rim;
 	vec3 c = mix(lit, base * 1.1, v_colour.a);
 	o_colour = toScreen(fogged(c, v_world), u_alpha);
@@ -129,14 +139,17 @@ void main() {
 }
 )";
 
-const char *kFloorFsHead = R"(#version 330 core
+// Compiled twice: with FLOOR_SHADOWS 1 for the floor under the characters,
+// 0 for the rest, where no shadow can fall (shadow lookups are most of a
+// floor pixel's cost on a software rasteriser).
+const char *kFloorFsHead = R"(
 in vec3 v_world;
 in vec4 v_light;
 uniform vec4 u_tint;
 out vec4 o_colour;
-float gridLine(vec2 p, float cell, float width) {
-	vec2 q = p / cell;
-	vec2 d = abs(fract(q - 0.5) - 0.5) / fwidth(q);
+// Anti-aliased grid lines; fw = fwidth(p), worked out once per pixel.
+float gridLine(vec2 p, vec2 fw, float cell, float width) {
+	vec2 d = abs(fract(p / cell - 0.5) - 0.5) * cell / fw;
 	return 1.0 - clamp(min(d.x, d.y) - width, 0.0, 1.0);
 }
 )";
@@ -144,16 +157,21 @@ float gridLine(vec2 p, float cell, float width) {
 const char *kFloorFsBody = R"(
 void main() {
 	vec2 p = v_world.xz;
-	vec3 c = vec3(0.46, 0.48, 0.50);
+	vec3 c = vec3(0.38, 0.40, 0.42);
 	// Fine lines every 0.5 m, strong ones every metre, the axes through the
 	// capture-area centre tinted (x red, z blue).
-	c = mix(c, vec3(0.36, 0.37, 0.39), gridLine(p, 0.5, 0.0) * 0.6);
-	c = mix(c, vec3(0.25, 0.26, 0.28), gridLine(p, 1.0, 0.5));
-	float ax = 1.0 - clamp(abs(p.y) / fwidth(p.y) - 0.8, 0.0, 1.0);
-	float az = 1.0 - clamp(abs(p.x) / fwidth(p.x) - 0.8, 0.0, 1.0);
+	vec2 fw = max(fwidth(p), vec2(1e-6));
+	c = mix(c, vec3(0.36, 0.37, 0.39), gridLine(p, fw, 0.5, 0.0) * 0.6);
+	c = mix(c, vec3(0.25, 0.26, 0.28), gridLine(p, fw, 1.0, 0.5));
+	float ax = 1.0 - clamp(abs(p.y) / fw.y - 0.8, 0.0, 1.0);
+	float az = 1.0 - clamp(abs(p.x) / fw.x - 0.8, 0.0, 1.0);
 	c = mix(c, vec3(0.62, 0.20, 0.18), ax);
 	c = mix(c, vec3(0.18, 0.28, 0.62), az);
+#if FLOOR_SHADOWS
 	float sh = shadowAt(v_light, 0.0008);
+#else
+	float sh = 1.0;
+#endif
 	vec3 lit = c * (vec3(0.42, 0.44, 0.50) + vec3(1.0, 0.96, 0.90) * u_lightDir.y * sh * 0.85);
 	if (u_tint.a > 0.0) {
 		o_colour = toScreen(u_tint.rgb, u_tint.a);
@@ -163,24 +181,25 @@ void main() {
 }
 )";
 
+// The sky: a screen-filling triangle whose gradient is interpolated from its
+// vertices (linear in screen y, so it extrapolates exactly), leaving the
+// fragment shader nothing to compute.
 const char *kSkyVs = R"(#version 330 core
-out float v_t;
+uniform vec3 u_horizon;
+uniform vec3 u_zenith;
+out vec3 v_colour;
 void main() {
 	vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
-	v_t = p.y * 0.5 + 0.5;
+	vec3 h = sqrt(u_horizon), z = sqrt(u_zenith);
+	v_colour = h + (z - h) * (p.y * 0.5 + 0.5);
 	gl_Position = vec4(p, 0.999999, 1.0);
 }
 )";
 
 const char *kSkyFs = R"(#version 330 core
-in float v_t;
-uniform vec3 u_horizon;
-uniform vec3 u_zenith;
+in vec3 v_colour;
 out vec4 o_colour;
-void main() {
-	vec3 c = mix(u_horizon, u_zenith, clamp(v_t, 0.0, 1.0));
-	o_colour = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
-}
+void main() { o_colour = vec4(v_colour, 1.0); }
 )";
 
 GLuint compile(GLenum type, const std::string &src, const char *name)
@@ -244,7 +263,7 @@ const float kFloorHalf = 40.0f;
 
 struct Renderer::Impl {
 	RendererOptions options;
-	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, skyProg = 0;
+	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, floorPlainProg = 0, skyProg = 0;
 	GLuint capsuleVao = 0, capsuleVbo = 0, capsuleIbo = 0, instanceVbo = 0;
 	GLsizei capsuleIndexCount = 0;
 	GLuint floorVao = 0, floorVbo = 0;
@@ -272,10 +291,13 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 	std::string lighting = kLightingGlsl;
 	m.capsuleProg = link(kCapsuleVs, std::string(kCapsuleFsHead) + lighting + kCapsuleFsBody, "capsule");
 	m.depthProg = link(kCapsuleVs, kDepthFs, "shadow depth");
-	m.floorProg = link(kFloorVs, std::string(kFloorFsHead) + lighting + kFloorFsBody, "floor");
+	m.floorProg = link(kFloorVs, std::string("#version 330 core\n#define FLOOR_SHADOWS 1\n") + kFloorFsHead + lighting +
+				  kFloorFsBody, "floor");
+	m.floorPlainProg = link(kFloorVs, std::string("#version 330 core\n#define FLOOR_SHADOWS 0\n") + kFloorFsHead +
+				       lighting + kFloorFsBody, "floor without shadows");
 	m.skyProg = link(kSkyVs, kSkyFs, "sky");
 
-	CapsuleMesh mesh = makeCapsuleMesh(20, 6);
+	CapsuleMesh mesh = makeCapsuleMesh(18, 5);
 	m.capsuleIndexCount = GLsizei(mesh.indices.size());
 	glGenVertexArrays(1, &m.capsuleVao);
 	glBindVertexArray(m.capsuleVao);
@@ -307,13 +329,10 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 		glVertexAttribDivisor(a.loc, 1);
 	}
 
-	const float quad[] = {-kFloorHalf, -kFloorHalf, kFloorHalf, -kFloorHalf, kFloorHalf, kFloorHalf,
-			      -kFloorHalf, -kFloorHalf, kFloorHalf, kFloorHalf, -kFloorHalf, kFloorHalf};
 	glGenVertexArrays(1, &m.floorVao);
 	glBindVertexArray(m.floorVao);
 	glGenBuffers(1, &m.floorVbo);
 	glBindBuffer(GL_ARRAY_BUFFER, m.floorVbo);
-	glBufferData(GL_ARRAY_BUFFER, sizeof quad, quad, GL_STATIC_DRAW);
 	glEnableVertexAttribArray(0);
 	glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
 
@@ -359,6 +378,7 @@ Renderer::~Renderer()
 	glDeleteProgram(m.capsuleProg);
 	glDeleteProgram(m.depthProg);
 	glDeleteProgram(m.floorProg);
+	glDeleteProgram(m.floorPlainProg);
 	glDeleteProgram(m.skyProg);
 	GLuint buffers[] = {m.capsuleVbo, m.capsuleIbo, m.instanceVbo, m.floorVbo, m.polyVbo};
 	glDeleteBuffers(5, buffers);
@@ -376,7 +396,7 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	SceneGeometry geo = buildSceneGeometry(frame);
 
 	// Light: from the upper left behind the player, fitted to the bodies.
-	const glm::vec3 lightDir = glm::normalize(glm::vec3(0.45f, 1.0f, -0.35f));
+	const glm::vec3 lightDir(kLightDir[0], kLightDir[1], kLightDir[2]);
 	glm::vec3 lo(1e9f), hi(-1e9f);
 	for (const CapsuleInstance &k : geo.bodies)
 		for (const float *p : {k.a, k.b}) {
@@ -423,16 +443,6 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	glActiveTexture(GL_TEXTURE0);
 	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
 
-	glDisable(GL_DEPTH_TEST);
-	glDepthMask(GL_FALSE);
-	glUseProgram(m.skyProg);
-	setVec3(m.skyProg, "u_horizon", kHorizon);
-	setVec3(m.skyProg, "u_zenith", kZenith);
-	glBindVertexArray(m.skyVao);
-	glDrawArrays(GL_TRIANGLES, 0, 3);
-	glEnable(GL_DEPTH_TEST);
-	glDepthMask(GL_TRUE);
-
 	auto setLighting = [&](GLuint prog) {
 		glUseProgram(prog);
 		setMat(prog, "u_viewProj", viewProj);
@@ -452,16 +462,53 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	m.drawCapsules(geo.bodies);
 
 	glDisable(GL_CULL_FACE);
-	setLighting(m.floorProg);
-	setFloat(m.floorProg, "u_y", 0.0f);
-	glUniform4f(glGetUniformLocation(m.floorProg, "u_tint"), 0.0f, 0.0f, 0.0f, 0.0f);
-	glBindVertexArray(m.floorVao);
-	glDrawArrays(GL_TRIANGLES, 0, 6);
+	// The floor as a 3 x 3 grid of rectangles with shared corners (no
+	// T-junctions, so no cracks): the centre one under the characters gets
+	// shadows, the other eight do not.
+	{
+		const float xs[4] = {-kFloorHalf, geo.shadowRect[0], geo.shadowRect[2], kFloorHalf};
+		const float zs[4] = {-kFloorHalf, geo.shadowRect[1], geo.shadowRect[3], kFloorHalf};
+		float cells[9 * 12];
+		int n = 0;
+		auto cell = [&](int i, int j) {
+			const float q[12] = {xs[i], zs[j], xs[i + 1], zs[j], xs[i + 1], zs[j + 1],
+					     xs[i], zs[j], xs[i + 1], zs[j + 1], xs[i], zs[j + 1]};
+			std::memcpy(cells + n * 12, q, sizeof q);
+			++n;
+		};
+		cell(1, 1);
+		for (int j = 0; j < 3; ++j)
+			for (int i = 0; i < 3; ++i)
+				if (i != 1 || j != 1)
+					cell(i, j);
+		glBindBuffer(GL_ARRAY_BUFFER, m.floorVbo);
+		glBufferData(GL_ARRAY_BUFFER, sizeof cells, cells, GL_STREAM_DRAW);
+		glBindVertexArray(m.floorVao);
+		setLighting(m.floorProg);
+		setFloat(m.floorProg, "u_y", 0.0f);
+		glUniform4f(glGetUniformLocation(m.floorProg, "u_tint"), 0.0f, 0.0f, 0.0f, 0.0f);
+		glDrawArrays(GL_TRIANGLES, 0, 6);
+		setLighting(m.floorPlainProg);
+		setFloat(m.floorPlainProg, "u_y", 0.0f);
+		glUniform4f(glGetUniformLocation(m.floorPlainProg, "u_tint"), 0.0f, 0.0f, 0.0f, 0.0f);
+		glDrawArrays(GL_TRIANGLES, 6, 48);
+	}
+
+	// The sky last, behind everything (depth 0.999999 with the depth test
+	// on): only pixels nothing else covered are shaded.
+	glDepthMask(GL_FALSE);
+	glUseProgram(m.skyProg);
+	setVec3(m.skyProg, "u_horizon", kHorizon);
+	setVec3(m.skyProg, "u_zenith", kZenith);
+	glBindVertexArray(m.skyVao);
+	glDrawArrays(GL_TRIANGLES, 0, 3);
+	glDepthMask(GL_TRUE);
 
 	glEnable(GL_BLEND);
 	glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
 	if (!geo.floorTriangles.empty()) {
 		glDepthMask(GL_FALSE);
+		setLighting(m.floorProg);
 		setFloat(m.floorProg, "u_y", 0.003f);
 		glUniform4fv(glGetUniformLocation(m.floorProg, "u_tint"), 1, geo.floorColour);
 		glBindBuffer(GL_ARRAY_BUFFER, m.polyVbo);

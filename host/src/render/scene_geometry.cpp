@@ -171,6 +171,27 @@ SceneGeometry buildSceneGeometry(const Frame &f)
 			g.overlays.push_back(instance(c.p, c.p, 0.025, Colour{0.10f, 0.85f, 0.95f}, 0.8f));
 			g.overlays.push_back(instance(c.p, c.p + n * len, 0.008, Colour{0.10f, 0.85f, 0.95f}, 0.8f));
 		}
+
+	// Shadow footprint: every body end point and where the light ray
+	// through it meets the floor, padded by its radius and the blur.
+	float lo[2] = {1e9f, 1e9f}, hi[2] = {-1e9f, -1e9f};
+	for (const CapsuleInstance &k : g.bodies)
+		for (const float *p : {k.a, k.b}) {
+			float t = std::max(0.0f, p[1]) / kLightDir[1];
+			float pts[2][2] = {{p[0], p[2]}, {p[0] - kLightDir[0] * t, p[2] - kLightDir[2] * t}};
+			for (auto &q : pts)
+				for (int c = 0; c < 2; ++c) {
+					lo[c] = std::min(lo[c], q[c] - k.radius);
+					hi[c] = std::max(hi[c], q[c] + k.radius);
+				}
+		}
+	if (g.bodies.empty())
+		lo[0] = lo[1] = -1.0f, hi[0] = hi[1] = 1.0f;
+	const float margin = 0.3f, limit = 39.0f;
+	g.shadowRect[0] = std::clamp(lo[0] - margin, -limit, limit - 0.1f);
+	g.shadowRect[1] = std::clamp(lo[1] - margin, -limit, limit - 0.1f);
+	g.shadowRect[2] = std::clamp(hi[0] + margin, g.shadowRect[0] + 0.1f, limit);
+	g.shadowRect[3] = std::clamp(hi[1] + margin, g.shadowRect[1] + 0.1f, limit);
 	return g;
 }
 

@@ -45,7 +45,14 @@ struct SceneGeometry {
 	// vertex, three vertices per triangle, one colour.
 	std::vector<float> floorTriangles;
 	float floorColour[4] = {0, 0, 0, 0};
+	// Floor rectangle (x0, z0, x1, z1) where the bodies' shadows can fall,
+	// within the +-40 m floor.
+	float shadowRect[4] = {-1, -1, 1, 1};
 };
+
+// Unit direction towards the key light (from the upper left behind the
+// player, who faces +Z).
+constexpr float kLightDir[3] = {0.3909f, 0.8687f, -0.3041f};
 
 // Segment colour of a character: the base colour, the left side lighter
 // than the right, the head a little lighter still, then tinted by the part

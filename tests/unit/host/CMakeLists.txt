@@ -10,3 +10,6 @@ add_test(NAME host_cli_test
 set_tests_properties(host_cli_test PROPERTIES TIMEOUT 120 LABELS host)
 doppel_add_gtest(host_fake_test SOURCES fake_test.cpp LIBS doppel::fake doppel::io LABELS host)
 doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::io LABELS host)
+# render/: the pure parts (camera, geometry), and the headless GL tests
+# (screenshots, golden image, HUD read-back, PNG and video output).
+doppel_add_gtest(host_follow_camera_test SOURCES follow_camera_test.cpp LIBS doppel::render doppel::io LABELS host)

@@ -1,6 +1,7 @@
 // render/posture_scene.cpp - see posture_scene.hpp.
 #include "render/posture_scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace doppel::render {
@@ -77,6 +78,12 @@ Character guardOpponent(double stature, double x, double z, double heading)
 	m.joints[size_t(model::jointOfSegment(model::kRThigh))] = Vec3(8.0 * d, 0.0, 4.0 * d);
 	m.joints[size_t(model::jointOfSegment(model::kLShin))] = Vec3(14.0 * d, 0.0, 0.0);
 	m.joints[size_t(model::jointOfSegment(model::kRShin))] = Vec3(10.0 * d, 0.0, 0.0);
+	c.pose = model::forwardKinematics(c.skeleton, m);
+	// Stand on the floor: the lowest capsule surface at y = 0.
+	double low = 1e9;
+	for (const model::Capsule &k : model::collisionCapsules(c.skeleton, c.pose))
+		low = std::min({low, k.a.y - k.radius, k.b.y - k.radius});
+	m.rootPosition.y -= low;
 	c.pose = model::forwardKinematics(c.skeleton, m);
 	return c;
 }

@@ -13,3 +13,4 @@ doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::i
 # render/: the pure parts (camera, geometry), and the headless GL tests
 # (screenshots, golden image, HUD read-back, PNG and video output).
 doppel_add_gtest(host_follow_camera_test SOURCES follow_camera_test.cpp LIBS doppel::render doppel::io LABELS host)
+doppel_add_gtest(host_render_test SOURCES render_test.cpp LIBS doppel::render doppel::io LABELS host)

@@ -1,0 +1,512 @@
+// Headless screenshot tests of doppel::render (EGL; Mesa llvmpipe here).
+// Every test skips, saying why, when EGL cannot give an OpenGL 3.3 core
+// context at all; any other failure is a failure.
+//
+// The golden image: tests/fixtures/host/render/golden_booth.png, compared
+// within the tolerance stated in GoldenImage below.
+// Regenerate it with tests/fixtures/host/render/regenerate.sh.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+
+#include "render/camera_math.hpp"
+#include "render/follow_camera.hpp"
+#include "render/posture_scene.hpp"
+#include "render/render_error.hpp"
+#include "render/renderer.hpp"
+#include "render/video_writer.hpp"
+
+using namespace doppel;
+using render::Vec3;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+const char *kGolden = "tests/fixtures/host/render/golden_booth.png";
+
+// One headless renderer per size for the whole test program.
+render::HeadlessRenderer *headless(int w, int h, std::string *why)
+{
+	static std::map<std::pair<int, int>, std::unique_ptr<render::HeadlessRenderer>> cache;
+	static std::string failure;
+	if (!failure.empty()) {
+		*why = failure;
+		return nullptr;
+	}
+	auto &r = cache[{w, h}];
+	if (!r) {
+		try {
+			r = std::make_unique<render::HeadlessRenderer>(w, h);
+		} catch (const render::RenderError &e) {
+			failure = e.what();
+			*why = failure;
+			return nullptr;
+		}
+	}
+	return r.get();
+}
+
+#define HEADLESS_OR_SKIP(var, w, h)                                                                \
+	std::string why_;                                                                          \
+	render::HeadlessRenderer *var = headless(w, h, &why_);                                     \
+	if (!var)                                                                                  \
+	GTEST_SKIP() << "no headless OpenGL 3.3 core context through EGL: " << why_
+
+render::Character pose(double x, double z, double heading, double stature, double armDown, double elbow,
+		       double hipFlex)
+{
+	model::Proportions p;
+	p.stature = stature;
+	render::Character c;
+	c.skeleton = model::makeSkeleton(p);
+	model::Posture m;
+	m.rootPosition = Vec3(x, 0.95 * stature / 1.7, z);
+	m.rootRotation = Vec3(0.0, heading, 0.0);
+	m.joints[size_t(model::jointOfSegment(model::kLUpperArm))] = Vec3(0.0, 0.0, -armDown);
+	m.joints[size_t(model::jointOfSegment(model::kRUpperArm))] = Vec3(0.0, 0.0, armDown);
+	m.joints[size_t(model::jointOfSegment(model::kLForearm))] = Vec3(0.0, -elbow, 0.0);
+	m.joints[size_t(model::jointOfSegment(model::kRForearm))] = Vec3(0.0, elbow, 0.0);
+	m.joints[size_t(model::jointOfSegment(model::kLThigh))] = Vec3(-hipFlex, 0.0, 0.0);
+	m.joints[size_t(model::jointOfSegment(model::kLShin))] = Vec3(hipFlex, 0.0, 0.0);
+	c.pose = model::forwardKinematics(c.skeleton, m);
+	// Stand on the floor: the lowest capsule surface at y = 0.
+	double low = 1e9;
+	for (const model::Capsule &k : model::collisionCapsules(c.skeleton, c.pose))
+		low = std::min({low, k.a.y - k.radius, k.b.y - k.radius});
+	m.rootPosition.y -= low;
+	c.pose = model::forwardKinematics(c.skeleton, m);
+	return c;
+}
+
+// Pixel classes by hue, for saturated character colours.
+bool greenish(const uint8_t *p) { return p[1] > p[0] + 40 && p[1] > p[2] + 40; }
+bool reddish(const uint8_t *p) { return p[0] > p[1] + 30 && p[0] > p[2] + 30; }
+
+// The capsules projected analytically (CPU): end points and the radius in
+// pixels at each end (from that end's depth).
+struct Projected {
+	glm::dvec2 a, b;
+	double ra, rb;
+};
+
+// Signed distance from pixel p to a projected capsule's outline (negative
+// inside): the radius varies linearly between the ends.
+double outlineDistance(glm::dvec2 p, const Projected &c)
+{
+	glm::dvec2 ab = c.b - c.a;
+	double t = glm::dot(ab, ab) > 1e-12 ? std::clamp(glm::dot(p - c.a, ab) / glm::dot(ab, ab), 0.0, 1.0) : 0.0;
+	return glm::length(p - (c.a + t * ab)) - (c.ra + (c.rb - c.ra) * t);
+}
+
+double outlineDistance(glm::dvec2 p, const std::vector<Projected> &caps)
+{
+	double m = 1e9;
+	for (const Projected &c : caps)
+		m = std::min(m, outlineDistance(p, c));
+	return m;
+}
+std::vector<Projected> projectCapsules(const render::Character &c, const render::CameraView &v, int w, int h)
+{
+	std::vector<Projected> out;
+	double f = (h * 0.5) / std::tan(v.fovYDeg * kPi / 360.0);
+	Vec3 fwd = glm::normalize(v.target - v.eye);
+	for (const model::Capsule &k : model::collisionCapsules(c.skeleton, c.pose)) {
+		auto pa = render::projectToPixel(v, w, h, k.a), pb = render::projectToPixel(v, w, h, k.b);
+		if (!pa || !pb)
+			continue;
+		double za = glm::dot(k.a - v.eye, fwd), zb = glm::dot(k.b - v.eye, fwd);
+		out.push_back(Projected{*pa, *pb, k.radius * f / za, k.radius * f / zb});
+	}
+	return out;
+}
+
+struct SilhouetteScore {
+	int inside = 0, insideMissed = 0; // pixels well inside a capsule, and how many were not avatar-coloured
+	int outside = 0, outsideHit = 0;  // pixels well outside all, and how many were avatar-coloured
+};
+
+SilhouetteScore scoreSilhouette(const render::Image &img, const std::vector<Projected> &caps)
+{
+	SilhouetteScore s;
+	for (int y = 0; y < img.height; ++y)
+		for (int x = 0; x < img.width; ++x) {
+			double margin = outlineDistance(glm::dvec2(x, y), caps);
+			bool g = greenish(img.at(x, y));
+			if (margin < -2.0) {
+				++s.inside;
+				s.insideMissed += g ? 0 : 1;
+			} else if (margin > 3.0) {
+				++s.outside;
+				s.outsideHit += g ? 1 : 0;
+			}
+		}
+	return s;
+}
+
+render::CameraView fixedCamera()
+{
+	render::CameraView v;
+	v.eye = Vec3(0.4, 1.6, -3.2);
+	v.target = Vec3(0.0, 0.95, 0.3);
+	v.fovYDeg = 50.0;
+	return v;
+}
+
+std::string outDir()
+{
+	std::string d = std::filesystem::temp_directory_path() / "doppel_render_test";
+	std::filesystem::create_directories(d);
+	return d;
+}
+
+} // namespace
+
+TEST(RenderSilhouette, KnownPosesLandWhereTheGeometrySaysTheyShould)
+{
+	// Legend: pose (arms down by, elbow bend, left hip flexion, radians),
+	// place, heading and stature. For each, every pixel more than 2 px inside
+	// a capsule's analytic projection must be avatar-coloured and every pixel
+	// more than 3 px outside all of them must not be (a few % slack for the
+	// nearer-end radius approximation and the shading of grazing edges).
+	struct Case {
+		const char *what;
+		double armDown, elbow, hip, x, z, heading, stature;
+	} cases[] = {
+		{"T-pose from behind", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.70},
+		{"arms down, turned", 1.3, 0.2, 0.0, 0.3, 0.5, 0.6, 1.85},
+		{"guard, knee up, facing the camera", 1.1, 1.6, 1.2, -0.2, 0.8, kPi, 1.55},
+		{"side on, elbows bent", 0.6, 1.0, 0.4, 0.5, 0.2, -kPi / 2, 1.75},
+	};
+	const int w = 320, h = 240;
+	HEADLESS_OR_SKIP(r, w, h);
+	for (const Case &c : cases) {
+		render::Frame f;
+		f.avatar = pose(c.x, c.z, c.heading, c.stature, c.armDown, c.elbow, c.hip);
+		f.avatar.colour = render::Colour{0.08f, 0.75f, 0.10f};
+		f.camera = fixedCamera();
+		f.view.hud = false;
+		render::Image img = r->render(f);
+		SilhouetteScore s = scoreSilhouette(img, projectCapsules(f.avatar, f.camera, w, h));
+		EXPECT_GT(s.inside, 600) << c.what;
+		EXPECT_LT(s.insideMissed, s.inside / 50 + 5) << c.what << ": " << s.insideMissed << " of " << s.inside;
+		EXPECT_LT(s.outsideHit, 10) << c.what << ": " << s.outsideHit << " of " << s.outside;
+		// Kept for looking at (and for the report): one picture per case.
+		render::writePng(img, outDir() + "/silhouette_" + std::to_string(&c - cases) + ".png");
+	}
+}
+
+TEST(RenderSilhouette, OpponentIsVisibleAndDifferent)
+{
+	// The booth framing: FollowCamera behind the avatar, the opponent ahead
+	// and to one side, facing it. The opponent's pixels are those that
+	// change when it is added and are red (the floor's red x axis does not
+	// change); they must cover its projection, and the avatar must stay blue.
+	const int w = 320, h = 180;
+	HEADLESS_OR_SKIP(r, w, h);
+	render::Frame f;
+	f.avatar = pose(0.0, 0.0, 0.2, 1.72, 1.2, 0.3, 0.0);
+	f.opponent = render::guardOpponent(1.80, 1.0, 1.9, 0.2 + kPi);
+	render::FollowCameraConfig cfg;
+	cfg.aspect = double(w) / h;
+	render::FollowCamera cam(cfg);
+	f.camera = cam.update(render::subjectOf(f.avatar, &*f.opponent), 0.0);
+	f.view.hud = false;
+	render::Image img = r->render(f);
+	render::writePng(img, outDir() + "/opponent.png");
+	render::Frame alone = f;
+	alone.opponent.reset();
+	render::Image without = r->render(alone);
+	auto opp = projectCapsules(*f.opponent, f.camera, w, h);
+	auto av = projectCapsules(f.avatar, f.camera, w, h);
+	int oppInside = 0, oppFound = 0, strayRed = 0, avInside = 0, avBlue = 0;
+	for (int y = 0; y < h; ++y)
+		for (int x = 0; x < w; ++x) {
+			double mo = outlineDistance(glm::dvec2(x, y), opp), ma = outlineDistance(glm::dvec2(x, y), av);
+			const uint8_t *p = img.at(x, y);
+			bool opponentPixel = std::memcmp(p, without.at(x, y), 3) != 0 && reddish(p);
+			if (mo < -2.0 && ma > 2.0) { // inside the opponent and not behind the avatar
+				++oppInside;
+				oppFound += opponentPixel;
+			}
+			if (opponentPixel && mo > 3.0)
+				++strayRed;
+			if (ma < -2.0) {
+				++avInside;
+				avBlue += p[2] > p[0] + 40;
+			}
+		}
+	EXPECT_GT(oppInside, 150);
+	EXPECT_GT(oppFound, oppInside * 95 / 100) << oppFound << " of " << oppInside;
+	EXPECT_LT(strayRed, 10);
+	EXPECT_GT(avInside, 300);
+	EXPECT_GT(avBlue, avInside * 97 / 100) << avBlue << " of " << avInside;
+	// Both characters inside the picture.
+	for (const auto *cs : {&opp, &av})
+		for (const Projected &c : *cs)
+			for (glm::dvec2 p : {c.a, c.b}) {
+				EXPECT_GE(p.x, 0.0);
+				EXPECT_LE(p.x, w - 1.0);
+				EXPECT_GE(p.y, 0.0);
+				EXPECT_LE(p.y, h - 1.0);
+			}
+}
+
+namespace {
+
+// The golden scene: both characters, every overlay, the HUD's box, avatar,
+// weights and marker panels (the calibration prompt has its own test).
+render::Frame goldenFrame(int w, int h)
+{
+	render::Frame f;
+	f.avatar = pose(0.0, 0.0, 0.15, 1.72, 1.1, 1.4, 0.5);
+	f.opponent = render::guardOpponent(1.80, 0.4, 1.7, 0.15 + kPi);
+	render::FollowCameraConfig cfg;
+	cfg.aspect = double(w) / h;
+	render::FollowCamera cam(cfg);
+	f.camera = cam.update(render::subjectOf(f.avatar, &*f.opponent), 0.0);
+	render::BoxStatus box;
+	box.connected = true;
+	box.fps = 100;
+	box.drops = 3;
+	box.latencyP50Ms = 0.9;
+	box.latencyP99Ms = 1.7;
+	box.cameras = {{0, true, 100, 13}, {1, true, 100, 12}, {2, false, 0, 0}};
+	f.hud.box = box;
+	f.hud.walkState = "left_leg_up";
+	f.hud.walkSpeed = 1.25;
+	f.hud.reactionPhase = "1";
+	f.hud.reactionClip = "push_back_small";
+	f.overlays.weights = {{"lower body", 0.9f, {0, 12, 13, 14, 15, 16, 17, 18, 19}},
+			      {"left arm", 0.3f, {4, 5, 6, 7}}};
+	f.view.markers = f.view.balance = f.view.contacts = f.view.weights = true;
+	const model::Pose &p = f.avatar.pose;
+	f.markers = {{"head_a", p.position[model::kHead] + Vec3(0, 0.2, 0), true, true},
+		     {"lhand", p.position[model::kLHand], true, true},
+		     {"rhand", p.position[model::kRHand], false, true}};
+	f.overlays.com = model::centreOfMass(f.avatar.skeleton, p);
+	f.overlays.xcom = *f.overlays.com + Vec3(0.0, 0.0, 0.12);
+	f.overlays.supportPolygon = {{-0.15, 0, -0.1}, {0.15, 0, -0.1}, {0.15, 0, 0.15}, {-0.15, 0, 0.15}};
+	f.overlays.contacts = {{Vec3(-0.1, 0, 0), Vec3(0, 1, 0), 500}};
+	return f;
+}
+
+} // namespace
+
+TEST(RenderGolden, BoothSceneMatchesTheGoldenImage)
+{
+	// Tolerance: at most 0.5 % of pixels may differ by more than 24 levels
+	// in any channel, and the mean absolute difference must stay under 1.5
+	// levels. That absorbs rounding differences between Mesa builds and
+	// CPUs (llvmpipe vector width) but not a moved limb, a lost shadow, a
+	// changed colour or a missing HUD panel (each changes several percent).
+	const int w = 400, h = 225;
+	HEADLESS_OR_SKIP(r, w, h);
+	render::Image img = r->render(goldenFrame(w, h));
+	if (const char *regen = std::getenv("DOPPEL_REGENERATE_GOLDEN"); regen && *regen == '1') {
+		render::writePng(img, kGolden);
+		std::printf("wrote %s\n", kGolden);
+		return;
+	}
+	render::Image golden;
+	try {
+		golden = render::readPng(kGolden);
+	} catch (const render::RenderError &e) {
+		FAIL() << e.what() << " (regenerate: tests/fixtures/host/render/regenerate.sh)";
+	}
+	ASSERT_EQ(golden.width, w);
+	ASSERT_EQ(golden.height, h);
+	int bad = 0;
+	double sum = 0.0;
+	for (size_t i = 0; i < img.rgba.size(); i += 4) {
+		int worst = 0;
+		for (int c = 0; c < 3; ++c) {
+			int d = std::abs(int(img.rgba[i + size_t(c)]) - int(golden.rgba[i + size_t(c)]));
+			worst = std::max(worst, d);
+			sum += d;
+		}
+		bad += worst > 24;
+	}
+	double mean = sum / (double(w) * h * 3);
+	std::string saved = outDir() + "/golden_booth_actual.png";
+	if (bad > w * h / 200 || mean > 1.5)
+		render::writePng(img, saved);
+	EXPECT_LE(bad, w * h / 200) << "pixels off by > 24 levels; this run's picture: " << saved;
+	EXPECT_LT(mean, 1.5) << "mean difference; this run's picture: " << saved;
+}
+
+TEST(RenderGolden, SameFrameSamePixels)
+{
+	const int w = 256, h = 144;
+	HEADLESS_OR_SKIP(r, w, h);
+	render::Frame f = goldenFrame(w, h);
+	render::Image a = r->render(f), b = r->render(f);
+	EXPECT_EQ(a.rgba, b.rgba);
+	// And a changed pose changes the picture.
+	f.avatar = pose(0.0, 0.0, 0.15, 1.72, 0.2, 0.0, 0.0);
+	EXPECT_NE(r->render(f).rgba, a.rgba);
+}
+
+namespace {
+
+bool near(const uint8_t *p, const uint8_t c[3], int tol)
+{
+	return std::abs(p[0] - c[0]) <= tol && std::abs(p[1] - c[1]) <= tol && std::abs(p[2] - c[2]) <= tol;
+}
+
+} // namespace
+
+TEST(RenderHud, ShowsTheValuesItWasGiven)
+{
+	// Legend: weight bars of 0, 0.25, 0.5, 0.8 and 1 (and 1.7, clamped), and
+	// a marker strip of 7 markers, 3 missing. Read the pixels back: each bar's
+	// filled length is its value times the bar width (+-1 px), each marker
+	// cell has its visibility's colour. At two picture sizes (the HUD scales).
+	for (auto [w, h] : {std::pair{1280, 720}, std::pair{640, 360}}) {
+		HEADLESS_OR_SKIP(r, w, h);
+		render::Frame f;
+		f.avatar = pose(0.0, 0.0, 0.0, 1.7, 1.2, 0.0, 0.0);
+		f.camera = fixedCamera();
+		const float values[] = {0.0f, 0.25f, 0.5f, 0.8f, 1.0f, 1.7f};
+		for (float v : values)
+			f.overlays.weights.push_back(render::PartWeight{"part " + std::to_string(v), v, {}});
+		const bool seen[] = {true, false, true, true, false, false, true};
+		for (bool s : seen)
+			f.markers.push_back(render::Marker{"m", Vec3(0.0), s, true});
+		f.hud.calibrationPrompt = "stand still, arms relaxed";
+		f.hud.calibrationProgress = 0.3f;
+		render::HudLayout layout;
+		render::Image img = r->render(f, &layout);
+		ASSERT_EQ(layout.weightBars.size(), std::size(values));
+		ASSERT_EQ(layout.markerCells.size(), std::size(seen));
+		for (size_t i = 0; i < std::size(values); ++i) {
+			const render::HudRect &b = layout.weightBars[i];
+			int y = int(b.y + b.h / 2), x0 = int(b.x), x1 = int(b.x + b.w);
+			ASSERT_TRUE(x0 >= 0 && x1 <= w && y >= 0 && y < h);
+			EXPECT_LT(b.x, w / 2) << "weights are on the left";
+			EXPECT_GT(b.y, h / 2) << "weights are at the bottom";
+			int fill = 0, empty = 0;
+			for (int x = x0; x < x1; ++x) {
+				fill += near(img.at(x, y), render::HudColours::weightFill, 6);
+				empty += near(img.at(x, y), render::HudColours::weightEmpty, 6);
+			}
+			double want = std::clamp(double(values[i]), 0.0, 1.0) * b.w;
+			EXPECT_NEAR(fill, want, 1.5) << w << "x" << h << " bar " << i;
+			EXPECT_NEAR(empty, b.w - want, 1.5) << w << "x" << h << " bar " << i;
+		}
+		for (size_t i = 0; i < std::size(seen); ++i) {
+			const render::HudRect &c = layout.markerCells[i];
+			const uint8_t *corner = img.at(int(c.x + 1), int(c.y + 1));
+			EXPECT_TRUE(near(corner, seen[i] ? render::HudColours::markerSeen : render::HudColours::markerMissing, 6))
+				<< w << "x" << h << " marker cell " << i;
+		}
+		// The calibration prompt's bar is 30 % filled (ImGui's progress colour).
+		const render::HudRect &cb = layout.calibrationBar;
+		ASSERT_GT(cb.w, 0.0f);
+		int y = int(cb.y + cb.h / 2), filled = 0;
+		const uint8_t progress[3] = {230, 179, 0};
+		for (int x = int(cb.x); x < int(cb.x + cb.w); ++x)
+			filled += near(img.at(x, y), progress, 30);
+		EXPECT_NEAR(filled / double(cb.w), 0.3, 0.04) << w << "x" << h;
+		if (HasFailure())
+			render::writePng(img, outDir() + "/hud_failed.png");
+	}
+}
+
+TEST(RenderHud, PanelsComeAndGoWithTheirData)
+{
+	const int w = 640, h = 360;
+	HEADLESS_OR_SKIP(r, w, h);
+	render::Frame f;
+	f.avatar = pose(0.0, 0.0, 0.0, 1.7, 1.2, 0.0, 0.0);
+	f.camera = fixedCamera();
+	render::HudLayout layout;
+	render::Image bare = r->render(f, &layout);
+	EXPECT_TRUE(layout.weightBars.empty());
+	EXPECT_TRUE(layout.markerCells.empty());
+	EXPECT_EQ(layout.calibrationBar.w, 0.0f);
+	// The HUD off draws no panel at all: top-left pixels are the sky's.
+	f.view.hud = false;
+	render::Image none = r->render(f);
+	f.view.hud = true;
+	f.hud.box = render::BoxStatus{};
+	render::Image box = r->render(f);
+	auto diff = [&](const render::Image &a, const render::Image &b, int x0, int y0, int x1, int y1) {
+		int n = 0;
+		for (int y = y0; y < y1; ++y)
+			for (int x = x0; x < x1; ++x)
+				n += std::memcmp(a.at(x, y), b.at(x, y), 3) != 0;
+		return n;
+	};
+	EXPECT_EQ(diff(bare, none, 0, 0, 120, 60), 0) << "no box data, no box panel";
+	EXPECT_GT(diff(box, none, 0, 0, 120, 60), 500) << "the box panel";
+	EXPECT_GT(diff(bare, none, w - 150, 0, w, 60), 500) << "the avatar-state panel";
+}
+
+TEST(RenderOutput, PngRoundTripAndErrors)
+{
+	render::Image img(7, 5);
+	for (size_t i = 0; i < img.rgba.size(); ++i)
+		img.rgba[i] = uint8_t(i % 4 == 3 ? 255 : (i * 37) & 0xff);
+	std::string p = outDir() + "/roundtrip.png";
+	render::writePng(img, p);
+	render::Image back = render::readPng(p);
+	EXPECT_EQ(back.width, 7);
+	EXPECT_EQ(back.height, 5);
+	EXPECT_EQ(back.rgba, img.rgba);
+	EXPECT_THROW(render::writePng(img, outDir() + "/no/such/dir/x.png"), render::RenderError);
+	EXPECT_THROW(render::readPng(outDir() + "/missing.png"), render::RenderError);
+	std::ofstream(outDir() + "/not.png") << "hello";
+	try {
+		render::readPng(outDir() + "/not.png");
+		ADD_FAILURE() << "read a text file as PNG";
+	} catch (const render::RenderError &e) {
+		EXPECT_NE(std::string(e.what()).find("not a PNG"), std::string::npos) << e.what();
+	}
+	// No temporary file left behind by the failed or the good writes.
+	for (const auto &e : std::filesystem::directory_iterator(outDir()))
+		EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+	render::Image sheet = render::contactSheet({img, img, img}, 2, 14);
+	EXPECT_EQ(sheet.width, 28);
+	EXPECT_EQ(sheet.height, 20);
+}
+
+TEST(RenderOutput, VideoThroughFfmpeg)
+{
+	if (std::system("ffmpeg -version >/dev/null 2>&1") != 0)
+		GTEST_SKIP() << "ffmpeg is not installed";
+	const int w = 160, h = 90;
+	HEADLESS_OR_SKIP(r, w, h);
+	std::string path = outDir() + "/clip.mp4";
+	std::filesystem::remove(path);
+	{
+		render::VideoWriter v(path, w, h, 25.0);
+		render::Frame f = goldenFrame(w, h);
+		for (int i = 0; i < 10; ++i) {
+			f.avatar = pose(0.0, 0.1 * i, 0.15, 1.72, 1.1, 0.1 * i, 0.0);
+			v.write(r->render(f));
+		}
+		EXPECT_THROW(v.write(render::Image(w + 2, h)), render::RenderError);
+		v.finish();
+		EXPECT_EQ(v.frames(), 10);
+	}
+	ASSERT_TRUE(std::filesystem::exists(path));
+	EXPECT_GT(std::filesystem::file_size(path), 1000u);
+	// Abandoned without finish(): nothing under the output name.
+	std::string dropped = outDir() + "/dropped.mp4";
+	std::filesystem::remove(dropped);
+	{
+		render::VideoWriter v(dropped, w, h, 25.0);
+		v.write(render::Image(w, h));
+	}
+	EXPECT_FALSE(std::filesystem::exists(dropped));
+	EXPECT_THROW(render::VideoWriter(outDir() + "/x.avi", w, h, 25.0), render::RenderError);
+	EXPECT_THROW(render::VideoWriter(outDir() + "/x.mp4", 161, 90, 25.0), render::RenderError);
+	EXPECT_THROW(render::VideoWriter(outDir() + "/x.mp4", w, h, 25.0, "/nonexistent/ffmpeg"), render::RenderError);
+}

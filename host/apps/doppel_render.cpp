@@ -132,14 +132,17 @@ public:
 			chars_.push_back(render::characterFromRecord(r, render::Colour{0.22f, 0.50f, 0.92f}));
 		if (o.opponent && !chars_.empty()) {
 			// Facing the avatar's first heading, 1.7 m beyond the furthest
-			// point the recording reaches that way, so a walk stops short.
+			// point the recording reaches that way, so a walk stops short of it.
 			const render::Character &a = chars_[0];
 			double h = render::headingOf(a.pose);
 			model::Vec3 p = a.pose.position[model::kPelvis], fwd(std::sin(h), 0.0, std::cos(h));
 			double reach = 0.0;
 			for (const render::Character &c : chars_)
 				reach = std::max(reach, glm::dot(c.pose.position[model::kPelvis] - p, fwd));
-			model::Vec3 at = p + fwd * (reach + 1.7);
+			// Half a metre to the avatar's right, so the camera behind the
+			// avatar sees it past the avatar's shoulder.
+			model::Vec3 right(-fwd.z, 0.0, fwd.x); // +X is the performer's left
+			model::Vec3 at = p + fwd * (reach + 1.7) + right * 0.5;
 			opponent_ = render::guardOpponent(1.80, at.x, at.z, h + 3.14159265358979323846);
 		}
 	}

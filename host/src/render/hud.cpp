@@ -190,10 +190,12 @@ HudLayout Hud::buildUi(const Frame &f, const RenderTarget &target, float px, flo
 			ImGui::End();
 		}
 
-		// Calibration prompt, centre top, large.
+		// Calibration prompt, large.
 		if (h.calibrationPrompt) {
-			ImGui::SetNextWindowPos(ImVec2(float(target.width) * 0.5f, float(target.height) * 0.22f),
-						ImGuiCond_Always, ImVec2(0.5f, 0.0f));
+			// Left of centre, between the box and weights panels: the player
+			// must see the avatar copy the pose.
+			ImGui::SetNextWindowPos(ImVec2(pad, float(target.height) * 0.40f), ImGuiCond_Always,
+						ImVec2(0.0f, 0.0f));
 			ImGui::SetNextWindowBgAlpha(0.75f);
 			ImGui::Begin("calibration", nullptr, kPanel);
 			ImGui::SetWindowFontScale(1.5f);

@@ -14,3 +14,7 @@ doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::i
 # (screenshots, golden image, HUD read-back, PNG and video output).
 doppel_add_gtest(host_follow_camera_test SOURCES follow_camera_test.cpp LIBS doppel::render doppel::io LABELS host)
 doppel_add_gtest(host_render_test SOURCES render_test.cpp LIBS doppel::render doppel::io LABELS host)
+add_test(NAME host_render_cli_test
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/render_cli_test.sh $<TARGET_FILE_DIR:doppel-render>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_render_cli_test PROPERTIES TIMEOUT 120 LABELS host SKIP_RETURN_CODE 77)

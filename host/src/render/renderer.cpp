@@ -181,27 +181,6 @@ void main() {
 }
 )";
 
-// The sky: a screen-filling triangle whose gradient is interpolated from its
-// vertices (linear in screen y, so it extrapolates exactly), leaving the
-// fragment shader nothing to compute.
-const char *kSkyVs = R"(#version 330 core
-uniform vec3 u_horizon;
-uniform vec3 u_zenith;
-out vec3 v_colour;
-void main() {
-	vec2 p = vec2((gl_VertexID == 1) ? 3.0 : -1.0, (gl_VertexID == 2) ? 3.0 : -1.0);
-	vec3 h = sqrt(u_horizon), z = sqrt(u_zenith);
-	v_colour = h + (z - h) * (p.y * 0.5 + 0.5);
-	gl_Position = vec4(p, 0.999999, 1.0);
-}
-)";
-
-const char *kSkyFs = R"(#version 330 core
-in vec3 v_colour;
-out vec4 o_colour;
-void main() { o_colour = vec4(v_colour, 1.0); }
-)";
-
 GLuint compile(GLenum type, const std::string &src, const char *name)
 {
 	GLuint s = glCreateShader(type);
@@ -255,31 +234,39 @@ void setVec3(GLuint prog, const char *name, const glm::vec3 &v)
 
 void setFloat(GLuint prog, const char *name, float v) { glUniform1f(glGetUniformLocation(prog, name), v); }
 
-const glm::vec3 kHorizon(0.62f, 0.66f, 0.72f);
-const glm::vec3 kZenith(0.20f, 0.30f, 0.48f);
+// The sky is the clear colour (a gradient pass cost 10 % of a frame on
+// llvmpipe); distance fog fades the floor into it.
+const glm::vec3 kHorizon(0.50f, 0.58f, 0.68f);
 const float kFloorHalf = 40.0f;
 
 } // namespace
 
 struct Renderer::Impl {
 	RendererOptions options;
-	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, floorPlainProg = 0, skyProg = 0;
+	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, floorPlainProg = 0;
 	GLuint capsuleVao = 0, capsuleVbo = 0, capsuleIbo = 0, instanceVbo = 0;
-	GLsizei capsuleIndexCount = 0;
+	// Two meshes in one buffer: the detailed one for the picture, a coarse
+	// one for the shadow map (shadow outlines need fewer triangles).
+	GLsizei capsuleIndexCount = 0, coarseIndexCount = 0;
+	size_t coarseIndexOffset = 0;
 	GLuint floorVao = 0, floorVbo = 0;
 	GLuint polyVao = 0, polyVbo = 0;
-	GLuint skyVao = 0;
 	GLuint shadowTex = 0, shadowFbo = 0;
 	std::unique_ptr<Hud> hud;
 
-	void drawCapsules(const std::vector<CapsuleInstance> &inst)
+	void drawCapsules(const std::vector<CapsuleInstance> &inst, bool coarse = false)
 	{
 		if (inst.empty())
 			return;
 		glBindBuffer(GL_ARRAY_BUFFER, instanceVbo);
 		glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(inst.size() * sizeof(CapsuleInstance)), inst.data(), GL_STREAM_DRAW);
 		glBindVertexArray(capsuleVao);
-		glDrawElementsInstanced(GL_TRIANGLES, capsuleIndexCount, GL_UNSIGNED_INT, nullptr, GLsizei(inst.size()));
+		if (coarse)
+			glDrawElementsInstanced(GL_TRIANGLES, coarseIndexCount, GL_UNSIGNED_INT,
+						reinterpret_cast<void *>(coarseIndexOffset), GLsizei(inst.size()));
+		else
+			glDrawElementsInstanced(GL_TRIANGLES, capsuleIndexCount, GL_UNSIGNED_INT, nullptr,
+						GLsizei(inst.size()));
 	}
 };
 
@@ -295,10 +282,15 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 				  kFloorFsBody, "floor");
 	m.floorPlainProg = link(kFloorVs, std::string("#version 330 core\n#define FLOOR_SHADOWS 0\n") + kFloorFsHead +
 				       lighting + kFloorFsBody, "floor without shadows");
-	m.skyProg = link(kSkyVs, kSkyFs, "sky");
 
-	CapsuleMesh mesh = makeCapsuleMesh(18, 5);
+	CapsuleMesh mesh = makeCapsuleMesh(16, 4);
+	CapsuleMesh coarse = makeCapsuleMesh(10, 2);
 	m.capsuleIndexCount = GLsizei(mesh.indices.size());
+	m.coarseIndexCount = GLsizei(coarse.indices.size());
+	m.coarseIndexOffset = mesh.indices.size() * sizeof(uint32_t);
+	for (uint32_t i : coarse.indices)
+		mesh.indices.push_back(i + uint32_t(mesh.vertices.size()));
+	mesh.vertices.insert(mesh.vertices.end(), coarse.vertices.begin(), coarse.vertices.end());
 	glGenVertexArrays(1, &m.capsuleVao);
 	glBindVertexArray(m.capsuleVao);
 	glGenBuffers(1, &m.capsuleVbo);
@@ -344,7 +336,6 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 	glBindBuffer(GL_ARRAY_BUFFER, m.polyVbo);
 	glEnableVertexAttribArray(0);
 	glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 3 * sizeof(float), nullptr);
-	glGenVertexArrays(1, &m.skyVao);
 	glBindVertexArray(0);
 
 	glGenTextures(1, &m.shadowTex);
@@ -379,11 +370,10 @@ Renderer::~Renderer()
 	glDeleteProgram(m.depthProg);
 	glDeleteProgram(m.floorProg);
 	glDeleteProgram(m.floorPlainProg);
-	glDeleteProgram(m.skyProg);
 	GLuint buffers[] = {m.capsuleVbo, m.capsuleIbo, m.instanceVbo, m.floorVbo, m.polyVbo};
 	glDeleteBuffers(5, buffers);
-	GLuint vaos[] = {m.capsuleVao, m.floorVao, m.polyVao, m.skyVao};
-	glDeleteVertexArrays(4, vaos);
+	GLuint vaos[] = {m.capsuleVao, m.floorVao, m.polyVao};
+	glDeleteVertexArrays(3, vaos);
 	glDeleteFramebuffers(1, &m.shadowFbo);
 	glDeleteTextures(1, &m.shadowTex);
 }
@@ -432,13 +422,13 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	glUseProgram(m.depthProg);
 	setMat(m.depthProg, "u_viewProj", lightViewProj);
 	setMat(m.depthProg, "u_lightViewProj", lightViewProj);
-	m.drawCapsules(geo.bodies);
+	m.drawCapsules(geo.bodies, true);
 	glDisable(GL_POLYGON_OFFSET_FILL);
 
 	// Main pass.
 	glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer);
 	glViewport(0, 0, target.width, target.height);
-	glClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+	glClearColor(std::sqrt(kHorizon.r), std::sqrt(kHorizon.g), std::sqrt(kHorizon.b), 1.0f);
 	glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 	glActiveTexture(GL_TEXTURE0);
 	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
@@ -456,7 +446,8 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	};
 
 	// Bodies first: they cover the floor behind them, which then costs no
-	// shading (the floor is the most expensive thing per pixel).
+	// shading (the floor is the most expensive thing per pixel); the sky is
+	// what nothing covers (the clear colour).
 	setLighting(m.capsuleProg);
 	setFloat(m.capsuleProg, "u_alpha", 1.0f);
 	m.drawCapsules(geo.bodies);
@@ -494,15 +485,6 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 		glDrawArrays(GL_TRIANGLES, 6, 48);
 	}
 
-	// The sky last, behind everything (depth 0.999999 with the depth test
-	// on): only pixels nothing else covered are shaded.
-	glDepthMask(GL_FALSE);
-	glUseProgram(m.skyProg);
-	setVec3(m.skyProg, "u_horizon", kHorizon);
-	setVec3(m.skyProg, "u_zenith", kZenith);
-	glBindVertexArray(m.skyVao);
-	glDrawArrays(GL_TRIANGLES, 0, 3);
-	glDepthMask(GL_TRUE);
 
 	glEnable(GL_BLEND);
 	glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);

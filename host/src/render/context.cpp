@@ -150,7 +150,7 @@ std::string glfwLastError()
 
 } // namespace
 
-std::unique_ptr<Window> Window::create(int width, int height, const std::string &title, bool vsync)
+std::unique_ptr<Window> Window::create(int width, int height, const std::string &title, bool vsync, int samples)
 {
 	if (!glfwInit())
 		throw RenderError("window: GLFW: " + glfwLastError());
@@ -159,7 +159,8 @@ std::unique_ptr<Window> Window::create(int width, int height, const std::string 
 	glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
 	glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
 	glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-	glfwWindowHint(GLFW_SAMPLES, 4);
+	glfwWindowHint(GLFW_SAMPLES, samples);
+	glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
 	w->window_ = glfwCreateWindow(width, height, title.c_str(), nullptr, nullptr);
 	if (!w->window_) {
 		std::string e = glfwLastError();

@@ -45,8 +45,10 @@ struct KeyPress {
 // A GLFW window with an OpenGL 3.3 core context, current after create().
 class Window {
 public:
+	// samples: multisample anti-aliasing of the window's framebuffer (0 = none).
 	// Throws RenderError when there is no display or no such context.
-	static std::unique_ptr<Window> create(int width, int height, const std::string &title, bool vsync = true);
+	static std::unique_ptr<Window> create(int width, int height, const std::string &title, bool vsync = true,
+					      int samples = 4);
 	~Window();
 	Window(const Window &) = delete;
 	Window &operator=(const Window &) = delete;

@@ -18,3 +18,17 @@ add_test(NAME host_render_cli_test
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/render_cli_test.sh $<TARGET_FILE_DIR:doppel-render>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(host_render_cli_test PROPERTIES TIMEOUT 120 LABELS host SKIP_RETURN_CODE 77)
+# The GLFW window path against the headless one: under xvfb-run when installed.
+add_executable(host_render_window_test render_window_test.cpp)
+target_link_libraries(host_render_window_test PRIVATE doppel::render GTest::gtest GTest::gtest_main)
+doppel_warnings(host_render_window_test)
+find_program(XVFB_RUN xvfb-run)
+if(XVFB_RUN)
+  add_test(NAME host_render_window_test
+    COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:host_render_window_test>
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+else()
+  add_test(NAME host_render_window_test COMMAND host_render_window_test WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
+set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
+  SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")

@@ -4,6 +4,7 @@
 // is installed; without a display it skips (exit 77 in ctest terms).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 
 #include "render/context.hpp"
@@ -84,6 +85,7 @@ TEST(RenderWindow, SamePixelsAsHeadless)
 				++differ;
 				break;
 			}
+	std::printf("window vs headless: %d of %d pixels differ by > 2 levels\n", differ, w * h);
 	// Both are llvmpipe here; allow 0.2 % for a different driver behind GLX.
 	EXPECT_LE(differ, w * h / 500) << differ << " pixels differ";
 }

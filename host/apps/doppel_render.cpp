@@ -457,8 +457,11 @@ int main(int argc, char **argv)
 		if (args.has("--video")) {
 			double rate = fps > 0.0 ? fps : std::clamp(1.0 / medianStep(sc), 1.0, 240.0);
 			render::VideoWriter video(args.str("--video", ""), o.width, o.height, rate);
-			for (size_t i = 0; i < sc.size(); ++i)
-				video.write(r.render(sc.frame(i, views[i], o)));
+			render::Image img;
+			for (size_t i = 0; i < sc.size(); ++i) {
+				r.render(sc.frame(i, views[i], o), img);
+				video.write(img);
+			}
 			video.finish();
 			std::printf("doppel-render: %s: %d frames at %.3g fps\n", args.str("--video", "").c_str(),
 				    video.frames(), rate);

@@ -83,11 +83,15 @@ void run(benchmark::State &state, bool overlays, bool readBack)
 		return;
 	}
 	render::Frame f = boothFrame(w, h, overlays);
+	render::Image img;
 	for (auto _ : state) {
-		if (readBack)
-			benchmark::DoNotOptimize(r->render(f));
-		else
+		if (readBack) {
+			r->render(f, img);
+			benchmark::DoNotOptimize(img.rgba.data());
+		}
+		else {
 			r->drawOnly(f);
+		}
 	}
 	state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
 	state.SetLabel(r->description());

@@ -553,17 +553,28 @@ OffscreenTarget::~OffscreenTarget()
 
 Image OffscreenTarget::read() const
 {
-	Image img(width_, height_);
+	Image img;
+	read(img);
+	return img;
+}
+
+void OffscreenTarget::read(Image &img) const
+{
+	if (img.width != width_ || img.height != height_ || img.rgba.size() != size_t(width_) * size_t(height_) * 4)
+		img = Image(width_, height_);
 	glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo_);
 	glReadBuffer(GL_COLOR_ATTACHMENT0);
 	glPixelStorei(GL_PACK_ALIGNMENT, 1);
-	std::vector<uint8_t> flipped(img.rgba.size());
-	glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, flipped.data());
-	// GL's rows run bottom to top.
+	glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
+	// GL's rows run bottom to top: swap them in place.
 	size_t row = size_t(width_) * 4;
-	for (int y = 0; y < height_; ++y)
-		std::memcpy(img.at(0, y), flipped.data() + size_t(height_ - 1 - y) * row, row);
-	return img;
+	std::vector<uint8_t> tmp(row);
+	for (int y = 0; y < height_ / 2; ++y) {
+		uint8_t *a = img.at(0, y), *b = img.at(0, height_ - 1 - y);
+		std::memcpy(tmp.data(), a, row);
+		std::memcpy(a, b, row);
+		std::memcpy(b, tmp.data(), row);
+	}
 }
 
 HeadlessRenderer::HeadlessRenderer(int width, int height, const RendererOptions &options)
@@ -584,10 +595,17 @@ HeadlessRenderer::~HeadlessRenderer()
 
 Image HeadlessRenderer::render(const Frame &frame, HudLayout *layout)
 {
+	Image img;
+	render(frame, img, layout);
+	return img;
+}
+
+void HeadlessRenderer::render(const Frame &frame, Image &into, HudLayout *layout)
+{
 	HudLayout l = renderer_->draw(frame, target_->target());
 	if (layout)
 		*layout = l;
-	return target_->read();
+	target_->read(into);
 }
 
 void HeadlessRenderer::drawOnly(const Frame &frame)

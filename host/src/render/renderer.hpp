@@ -78,6 +78,8 @@ public:
 	RenderTarget target() const { return RenderTarget{fbo_, width_, height_}; }
 	// Waits for the drawing to finish and returns the pixels, top row first.
 	Image read() const;
+	// The same into an existing image, reusing its memory when the size fits.
+	void read(Image &into) const;
 
 private:
 	unsigned fbo_ = 0, colour_ = 0, depth_ = 0;
@@ -95,6 +97,9 @@ public:
 	~HeadlessRenderer();
 
 	Image render(const Frame &frame, HudLayout *layout = nullptr);
+	// The same into an existing image (no allocation per frame when the
+	// size fits: for videos).
+	void render(const Frame &frame, Image &into, HudLayout *layout = nullptr);
 	// Draws without reading the pixels back (glFinish only), for benchmarks.
 	void drawOnly(const Frame &frame);
 	const std::string &description() const;

@@ -1,7 +1,10 @@
 // render/context.cpp - see context.hpp.
 #include "render/context.hpp"
 
+#include <cstdio>
 #include <cstring>
+#include <map>
+#include <mutex>
 
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -30,6 +33,28 @@ std::string eglErrorText(const char *what)
 	char b[96];
 	std::snprintf(b, sizeof b, "%s failed (EGL error 0x%04x)", what, unsigned(eglGetError()));
 	return b;
+}
+
+// EGL hands out one EGLDisplay per platform and device, and eglTerminate()
+// ends every context on it: terminate only when the last context made here
+// is gone.
+std::mutex displayMutex;
+std::map<void *, int> displayUsers;
+
+void displayAcquire(void *d)
+{
+	std::lock_guard<std::mutex> lock(displayMutex);
+	++displayUsers[d];
+}
+
+bool displayRelease(void *d)
+{
+	std::lock_guard<std::mutex> lock(displayMutex);
+	auto it = displayUsers.find(d);
+	if (it == displayUsers.end() || --it->second > 0)
+		return false;
+	displayUsers.erase(it);
+	return true;
 }
 
 std::string glDescription()
@@ -81,6 +106,7 @@ std::unique_ptr<HeadlessContext> HeadlessContext::create()
 	EGLint major = 0, minor = 0;
 	if (!eglInitialize(dpy, &major, &minor))
 		throw RenderError("headless: " + eglErrorText("eglInitialize"));
+	displayAcquire(dpy);
 	c->display_ = dpy;
 	if (!eglBindAPI(EGL_OPENGL_API))
 		throw RenderError("headless: " + eglErrorText("eglBindAPI(OpenGL)"));
@@ -136,7 +162,8 @@ HeadlessContext::~HeadlessContext()
 		eglDestroySurface(dpy, static_cast<EGLSurface>(surface_));
 	if (context_)
 		eglDestroyContext(dpy, static_cast<EGLContext>(context_));
-	eglTerminate(dpy);
+	if (displayRelease(dpy))
+		eglTerminate(dpy);
 }
 
 namespace {

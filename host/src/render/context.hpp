@@ -43,6 +43,8 @@ struct KeyPress {
 };
 
 // A GLFW window with an OpenGL 3.3 core context, current after create().
+// One at a time per process (it initialises and terminates GLFW), on the
+// main thread (GLFW's rule for windows and events).
 class Window {
 public:
 	// samples: multisample anti-aliasing of the window's framebuffer (0 = none).

@@ -21,9 +21,9 @@ ImU32 rgb(const uint8_t c[3], int a = 255) { return IM_COL32(c[0], c[1], c[2], a
 
 const char *orDash(const std::string &s) { return s.empty() ? "-" : s.c_str(); }
 
-ImVec4 kGood(0.40f, 0.90f, 0.50f, 1.0f);
-ImVec4 kBad(1.00f, 0.42f, 0.40f, 1.0f);
-ImVec4 kDim(0.75f, 0.78f, 0.82f, 1.0f);
+const ImVec4 kGood(0.40f, 0.90f, 0.50f, 1.0f);
+const ImVec4 kBad(1.00f, 0.42f, 0.40f, 1.0f);
+const ImVec4 kDim(0.75f, 0.78f, 0.82f, 1.0f);
 
 constexpr ImGuiWindowFlags kPanel = ImGuiWindowFlags_NoDecoration | ImGuiWindowFlags_NoInputs |
 				    ImGuiWindowFlags_NoSavedSettings | ImGuiWindowFlags_NoFocusOnAppearing |

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -232,6 +233,13 @@ void setVec3(GLuint prog, const char *name, const glm::vec3 &v)
 	glUniform3f(glGetUniformLocation(prog, name), v.x, v.y, v.z);
 }
 
+std::string hex(unsigned v)
+{
+	char b[16];
+	std::snprintf(b, sizeof b, "0x%04x", v);
+	return b;
+}
+
 void setFloat(GLuint prog, const char *name, float v) { glUniform1f(glGetUniformLocation(prog, name), v); }
 
 // The sky is the clear colour (a gradient pass cost 10 % of a frame on
@@ -359,7 +367,7 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 
 	m.hud = std::make_unique<Hud>(m.options.fontPath);
 	if (GLenum e = glGetError(); e != GL_NO_ERROR)
-		throw RenderError("renderer: GL error 0x" + std::to_string(e) + " while setting up");
+		throw RenderError("renderer: GL error " + hex(e) + " while setting up");
 }
 
 Renderer::~Renderer()
@@ -541,7 +549,7 @@ OffscreenTarget::OffscreenTarget(int width, int height) : width_(width), height_
 	GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
 	glBindFramebuffer(GL_FRAMEBUFFER, 0);
 	if (status != GL_FRAMEBUFFER_COMPLETE)
-		throw RenderError("offscreen target: framebuffer incomplete (status 0x" + std::to_string(status) + ")");
+		throw RenderError("offscreen target: framebuffer incomplete (status " + hex(status) + ")");
 }
 
 OffscreenTarget::~OffscreenTarget()
@@ -587,7 +595,9 @@ HeadlessRenderer::HeadlessRenderer(int width, int height, const RendererOptions 
 
 HeadlessRenderer::~HeadlessRenderer()
 {
-	// GL objects go before the context that holds them.
+	// GL objects go before the context that holds them, with it current.
+	if (context_)
+		context_->makeCurrent();
 	target_.reset();
 	renderer_.reset();
 	context_.reset();
@@ -602,6 +612,7 @@ Image HeadlessRenderer::render(const Frame &frame, HudLayout *layout)
 
 void HeadlessRenderer::render(const Frame &frame, Image &into, HudLayout *layout)
 {
+	context_->makeCurrent(); // another HeadlessRenderer on this thread may have taken it
 	HudLayout l = renderer_->draw(frame, target_->target());
 	if (layout)
 		*layout = l;
@@ -610,6 +621,7 @@ void HeadlessRenderer::render(const Frame &frame, Image &into, HudLayout *layout
 
 void HeadlessRenderer::drawOnly(const Frame &frame)
 {
+	context_->makeCurrent();
 	renderer_->draw(frame, target_->target());
 	glFinish();
 }

@@ -2,10 +2,11 @@
 // floor with its grid and soft shadows, both characters from their capsules,
 // the debug overlays and the HUD.
 //
-// Threading and ownership: a Renderer needs a current OpenGL 3.3 core context
-// (HeadlessContext or Window, context.hpp) on the thread that creates, uses
-// and destroys it; it owns its GL objects and its Dear ImGui context. It has
-// no other state that changes a picture: the same Frame draws the same pixels.
+// Threading and ownership: a Renderer needs an OpenGL 3.3 core context
+// (HeadlessContext or Window, context.hpp), the one it was created in,
+// current on the thread that creates, uses and destroys it; it owns its GL
+// objects and its Dear ImGui context. It has no other state that changes a
+// picture: the same Frame draws the same pixels.
 #pragma once
 
 #include <memory>
@@ -89,7 +90,8 @@ private:
 class HeadlessContext;
 
 // A context, a Renderer and an OffscreenTarget together: Frame in, Image
-// out, with no display. One per thread.
+// out, with no display. Each call makes its own context current, so several
+// may share a thread; one thread at a time.
 class HeadlessRenderer {
 public:
 	// Throws RenderError when EGL cannot give a context (see HeadlessContext).

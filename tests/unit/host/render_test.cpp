@@ -510,3 +510,24 @@ TEST(RenderOutput, VideoThroughFfmpeg)
 	EXPECT_THROW(render::VideoWriter(outDir() + "/x.mp4", 161, 90, 25.0), render::RenderError);
 	EXPECT_THROW(render::VideoWriter(outDir() + "/x.mp4", w, h, 25.0, "/nonexistent/ffmpeg"), render::RenderError);
 }
+
+TEST(RenderContext, SeveralHeadlessRenderersShareAThread)
+{
+	// Interleaved use and destruction: each renderer draws with its own
+	// context (and its objects), and ending one leaves the other working
+	// (EGL's display is shared between them).
+	std::string why;
+	if (!headless(160, 90, &why))
+		GTEST_SKIP() << "no headless OpenGL 3.3 core context through EGL: " << why;
+	render::Frame f = goldenFrame(160, 90);
+	auto a = std::make_unique<render::HeadlessRenderer>(160, 90);
+	render::Image first = a->render(f);
+	{
+		render::HeadlessRenderer b(200, 100);
+		render::Image other = b.render(goldenFrame(200, 100));
+		EXPECT_EQ(other.width, 200);
+		EXPECT_EQ(a->render(f).rgba, first.rgba);
+		EXPECT_EQ(b.render(goldenFrame(200, 100)).rgba, other.rgba);
+	}
+	EXPECT_EQ(a->render(f).rgba, first.rgba);
+}

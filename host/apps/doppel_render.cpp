@@ -41,6 +41,8 @@ const char *kHelp =
 	"  --strip FILE.png      a frame strip: --strip-count frames, evenly spaced\n"
 	"  --strip-count N       frames in the strip (default 8, 1..64)\n"
 	"  --window              play the recording in a window (keys below)\n"
+	"  --msaa N              window: multisample anti-aliasing samples (default 0;\n"
+	"                        4 is cheap on a GPU, expensive on llvmpipe)\n"
 	"  --width W --height H  picture size (default 1280 x 720)\n"
 	"  --view third|first    camera (default third)\n"
 	"  --overlays LIST       comma list of markers,balance,contacts,weights\n"
@@ -68,6 +70,7 @@ struct Options {
 	render::ViewOptions view;
 	bool opponent = true;
 	double calibrationSeconds = 0.0;
+	int msaa = 0;
 };
 
 // The booth calibration routine (DESIGN.md), in order, with durations.
@@ -304,7 +307,7 @@ double medianStep(const Scene &sc)
 
 int runWindow(Scene &sc, Options o)
 {
-	auto win = render::Window::create(o.width, o.height, "doppel-render");
+	auto win = render::Window::create(o.width, o.height, "doppel-render", true, o.msaa);
 	render::Renderer renderer;
 	render::FollowCameraConfig cfg;
 	render::FollowCamera cam(cfg);
@@ -365,7 +368,7 @@ int main(int argc, char **argv)
 	cli::Args args(argc, argv,
 		       {"--postures", "--out", "--frame", "--video", "--fps", "--strip", "--strip-count", "--width",
 			"--height", "--view", "--overlays", "--opponent", "--markers", "--markerset",
-			"--calibration-seconds"},
+			"--calibration-seconds", "--msaa"},
 		       {"--window", "--no-hud"});
 	if (args.help()) {
 		std::fputs(kHelp, stdout);
@@ -377,6 +380,7 @@ int main(int argc, char **argv)
 	double fps = args.num("--fps", 0, 1, 240);
 	int stripCount = int(args.num("--strip-count", 8, 1, 64));
 	o.calibrationSeconds = args.num("--calibration-seconds", 0, 0, 60);
+	o.msaa = int(args.num("--msaa", 0, 0, 16));
 	std::string err = args.error();
 	std::string view = args.str("--view", "third");
 	if (view == "first")

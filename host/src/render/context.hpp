@@ -47,10 +47,12 @@ struct KeyPress {
 // main thread (GLFW's rule for windows and events).
 class Window {
 public:
-	// samples: multisample anti-aliasing of the window's framebuffer (0 = none).
+	// samples: multisample anti-aliasing of the window's framebuffer; 0 (no
+	// MSAA, as headless) by default: on llvmpipe 4x costs about 4x the
+	// per-pixel work, on a GPU 4 is cheap and smooths the capsule edges.
 	// Throws RenderError when there is no display or no such context.
 	static std::unique_ptr<Window> create(int width, int height, const std::string &title, bool vsync = true,
-					      int samples = 4);
+					      int samples = 0);
 	~Window();
 	Window(const Window &) = delete;
 	Window &operator=(const Window &) = delete;

@@ -42,7 +42,7 @@ void writePng(const Image &img, const std::string &path)
 	std::string tmp = path + ".tmp" + std::to_string(::getpid());
 	std::unique_ptr<FILE, FileCloser> f(std::fopen(tmp.c_str(), "wb"));
 	if (!f)
-		throw RenderError(tmp + ": " + std::strerror(errno));
+		throw RenderError(path + ": cannot create it (" + std::strerror(errno) + ")");
 	std::string err;
 	png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, pngError, pngWarning);
 	png_infop info = png ? png_create_info_struct(png) : nullptr;
@@ -79,7 +79,7 @@ void writePng(const Image &img, const std::string &path)
 	ok = (std::fclose(raw) == 0) && ok;
 	if (!ok) {
 		std::remove(tmp.c_str());
-		throw RenderError(tmp + ": " + std::strerror(saved ? saved : errno));
+		throw RenderError(path + ": write failed (" + std::string(std::strerror(saved ? saved : errno)) + ")");
 	}
 	if (std::rename(tmp.c_str(), path.c_str()) != 0) {
 		saved = errno;

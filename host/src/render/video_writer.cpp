@@ -77,6 +77,12 @@ VideoWriter::VideoWriter(const std::string &path, int width, int height, double 
 	if (!(fps >= 1.0 && fps <= 240.0))
 		throw RenderError(path + ": video frame rate must be within 1..240");
 	tmp_ = path + ".tmp" + std::to_string(::getpid());
+	// Fail here, with our message, when the folder cannot take the file
+	// (ffmpeg would only say so after the first frame).
+	int probe = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+	if (probe < 0)
+		throw RenderError(path + ": cannot create it (" + std::strerror(errno) + ")");
+	::close(probe);
 	char size[32], rate[32];
 	std::snprintf(size, sizeof size, "%dx%d", width, height);
 	std::snprintf(rate, sizeof rate, "%.6g", fps);
@@ -93,8 +99,11 @@ VideoWriter::VideoWriter(const std::string &path, int width, int height, double 
 	argv.push_back(nullptr);
 
 	int fds[2];
-	if (::pipe2(fds, O_CLOEXEC) != 0)
-		throw RenderError(path + ": pipe: " + std::strerror(errno));
+	if (::pipe2(fds, O_CLOEXEC) != 0) {
+		int e = errno;
+		std::remove(tmp_.c_str());
+		throw RenderError(path + ": pipe: " + std::strerror(e));
+	}
 	posix_spawn_file_actions_t fa;
 	posix_spawn_file_actions_init(&fa);
 	posix_spawn_file_actions_adddup2(&fa, fds[0], 0);
@@ -104,6 +113,7 @@ VideoWriter::VideoWriter(const std::string &path, int width, int height, double 
 	::close(fds[0]);
 	if (rc != 0) {
 		::close(fds[1]);
+		std::remove(tmp_.c_str());
 		throw RenderError(path + ": cannot run " + ffmpeg + ": " + std::strerror(rc));
 	}
 	pid_ = pid;

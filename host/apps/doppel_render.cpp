@@ -132,7 +132,7 @@ public:
 	Scene(std::vector<io::PostureRecord> recs, const Options &o) : recs_(std::move(recs)), opt_(o)
 	{
 		for (const io::PostureRecord &r : recs_)
-			chars_.push_back(render::characterFromRecord(r, render::Colour{0.22f, 0.50f, 0.92f}));
+			chars_.push_back(render::characterFromRecord(r));
 		if (o.opponent && !chars_.empty()) {
 			// Facing the avatar's first heading, 1.7 m beyond the furthest
 			// point the recording reaches that way, so a walk stops short of it.

@@ -23,7 +23,6 @@ render::Frame boothFrame(int width, int height, bool overlays)
 {
 	render::Frame f;
 	f.avatar = render::guardOpponent(1.72, 0.0, 0.0, 0.0);
-	f.avatar.colour = render::Colour{0.22f, 0.50f, 0.92f};
 	f.opponent = render::guardOpponent(1.80, 0.2, 1.7, 3.14159265358979323846);
 	render::FollowCameraConfig cfg;
 	cfg.aspect = double(width) / double(height);

@@ -25,11 +25,13 @@ struct Colour {
 };
 
 // One character: the skeleton's dimensions and the posed segments
-// (model::forwardKinematics). It is drawn from model::collisionCapsules().
+// (model::forwardKinematics). It is drawn from model::collisionCapsules(),
+// in its colour, or when it has none in avatarColour() / opponentColour()
+// (blue and warm red: the two always look different unless told otherwise).
 struct Character {
 	model::Skeleton skeleton;
 	model::Pose pose;
-	Colour colour{0.22f, 0.50f, 0.92f};
+	std::optional<Colour> colour;
 };
 
 // A labelled marker as the box saw it. visible = seen in this frame;
@@ -136,7 +138,8 @@ struct Frame {
 	ViewOptions view;
 };
 
-// The default opponent colour: warm red, unlike the avatar's blue.
+// The default colours of the avatar (blue) and of the opponent (warm red).
+inline Colour avatarColour() { return Colour{0.22f, 0.50f, 0.92f}; }
 inline Colour opponentColour() { return Colour{0.88f, 0.30f, 0.20f}; }
 
 } // namespace doppel::render

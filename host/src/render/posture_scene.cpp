@@ -47,12 +47,11 @@ model::Skeleton skeletonFromRecord(const io::PostureRecord &r)
 	return s;
 }
 
-Character characterFromRecord(const io::PostureRecord &r, Colour colour)
+Character characterFromRecord(const io::PostureRecord &r)
 {
 	Character c;
 	c.skeleton = skeletonFromRecord(r);
 	c.pose = model::forwardKinematics(c.skeleton, r.posture);
-	c.colour = colour;
 	return c;
 }
 
@@ -62,7 +61,6 @@ Character guardOpponent(double stature, double x, double z, double heading)
 	pr.stature = stature;
 	Character c;
 	c.skeleton = model::makeSkeleton(pr);
-	c.colour = opponentColour();
 	const model::Skeleton &k = c.skeleton;
 	double pelvisHeight = -(k.offset[model::kLThigh].y + k.offset[model::kLShin].y + k.offset[model::kLFoot].y) +
 			      0.05 * stature / 1.7;

@@ -14,12 +14,13 @@ namespace doppel::render {
 // the recorded leg and spine lengths.
 model::Skeleton skeletonFromRecord(const io::PostureRecord &r);
 
-// The recorded character: skeletonFromRecord() posed by the record.
-Character characterFromRecord(const io::PostureRecord &r, Colour colour);
+// The recorded character: skeletonFromRecord() posed by the record, with
+// no colour of its own (the renderer's default for its role).
+Character characterFromRecord(const io::PostureRecord &r);
 
 // A standing opponent in a guard stance (arms down, forearms forward) of the
 // given stature, its pelvis above floor point (x, z), facing heading (yaw
-// about +Y, 0 = facing +Z).
+// about +Y, 0 = facing +Z); no colour of its own.
 Character guardOpponent(double stature, double x, double z, double heading);
 
 } // namespace doppel::render

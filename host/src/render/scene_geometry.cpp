@@ -38,7 +38,8 @@ bool isRight(int s)
 	return (s >= model::kRClavicle && s <= model::kRHand) || (s >= model::kRThigh && s <= model::kRToe);
 }
 
-void addCharacter(SceneGeometry &g, const Character &c, bool hideHead, const std::vector<PartWeight> *weights)
+void addCharacter(SceneGeometry &g, const Character &c, Colour fallback, bool hideHead,
+		  const std::vector<PartWeight> *weights)
 {
 	std::array<model::Capsule, model::kSegmentCount> caps = model::collisionCapsules(c.skeleton, c.pose);
 	std::array<float, model::kSegmentCount> w;
@@ -51,7 +52,7 @@ void addCharacter(SceneGeometry &g, const Character &c, bool hideHead, const std
 	for (int s = 0; s < model::kSegmentCount; ++s) {
 		if (hideHead && s == model::kHead)
 			continue;
-		Colour col = c.colour;
+		Colour col = c.colour.value_or(fallback);
 		if (isLeft(s))
 			col = scale(col, 1.22f);
 		else if (isRight(s))
@@ -113,9 +114,9 @@ SceneGeometry buildSceneGeometry(const Frame &f)
 {
 	SceneGeometry g;
 	const ViewOptions &v = f.view;
-	addCharacter(g, f.avatar, f.camera.firstPerson, v.weights ? &f.overlays.weights : nullptr);
+	addCharacter(g, f.avatar, avatarColour(), f.camera.firstPerson, v.weights ? &f.overlays.weights : nullptr);
 	if (f.opponent)
-		addCharacter(g, *f.opponent, false, nullptr);
+		addCharacter(g, *f.opponent, opponentColour(), false, nullptr);
 
 	if (v.markers)
 		for (const Marker &m : f.markers) {

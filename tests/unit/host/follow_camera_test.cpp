@@ -249,6 +249,9 @@ TEST(SceneGeometry, BodiesOverlaysAndToggles)
 	EXPECT_TRUE(g.overlays.empty());
 	EXPECT_TRUE(g.floorTriangles.empty());
 	render::SceneGeometry plain = g;
+	// Neither character has a colour: avatar blue, opponent red.
+	EXPECT_GT(g.bodies[0].colour[2], g.bodies[0].colour[0] + 0.3f);
+	EXPECT_GT(g.bodies[20].colour[0], g.bodies[20].colour[2] + 0.3f);
 
 	// Markers: the two with positions (one seen, one faint); balance: 4
 	// edges + CoM sphere and stick + XcoM sphere and stick + the polygon
@@ -322,7 +325,7 @@ TEST(PostureScene, SkeletonFromRecordReproducesTheOrigins)
 	io::PostureRecord r;
 	r.posture = m;
 	r.origins = pose.position;
-	render::Character c = render::characterFromRecord(r, render::Colour{});
+	render::Character c = render::characterFromRecord(r);
 	for (int s = 0; s < model::kSegmentCount; ++s)
 		EXPECT_LT(glm::length(c.pose.position[size_t(s)] - pose.position[size_t(s)]), 1e-9) << s;
 	// Leaf ends are scaled to the body: the head tip within 15 % of the truth.

@@ -22,7 +22,6 @@ render::Frame scene(int w, int h)
 {
 	render::Frame f;
 	f.avatar = render::guardOpponent(1.72, 0.0, 0.0, 0.3);
-	f.avatar.colour = render::Colour{0.22f, 0.50f, 0.92f};
 	f.opponent = render::guardOpponent(1.80, 0.6, 1.8, 0.3 + 3.14159265358979323846);
 	render::FollowCameraConfig cfg;
 	cfg.aspect = double(w) / h;

@@ -459,7 +459,10 @@ int main(int argc, char **argv)
 			std::printf("doppel-render: %s: %zu frames\n", args.str("--strip", "").c_str(), n);
 		}
 		if (args.has("--video")) {
+			// The records' times carry 6 decimals: 1 / 0.008333 is 120.005 fps.
 			double rate = fps > 0.0 ? fps : std::clamp(1.0 / medianStep(sc), 1.0, 240.0);
+			if (fps <= 0.0 && std::abs(rate - std::round(rate)) < 0.005 * rate)
+				rate = std::round(rate);
 			render::VideoWriter video(args.str("--video", ""), o.width, o.height, rate);
 			render::Image img;
 			for (size_t i = 0; i < sc.size(); ++i) {

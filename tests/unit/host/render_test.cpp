@@ -15,6 +15,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <tuple>
 
 #include "render/camera_math.hpp"
 #include "render/follow_camera.hpp"
@@ -530,4 +531,100 @@ TEST(RenderContext, SeveralHeadlessRenderersShareAThread)
 		EXPECT_EQ(b.render(goldenFrame(200, 100)).rgba, other.rgba);
 	}
 	EXPECT_EQ(a->render(f).rgba, first.rgba);
+}
+
+TEST(RenderOverlays, EachToggleDrawsItsOverlayWhereItBelongs)
+{
+	// Legend: one overlay switched on at a time against the picture with
+	// all off (HUD off). The pixels that change must exist and lie near what
+	// the overlay shows: marker spheres and labels, the balance shapes, the
+	// contacts, or the tinted body part.
+	const int w = 320, h = 240;
+	HEADLESS_OR_SKIP(r, w, h);
+	render::Frame f;
+	f.avatar = pose(0.0, 0.0, 0.0, 1.72, 1.2, 0.4, 0.0);
+	f.camera = fixedCamera();
+	f.view.hud = false;
+	const model::Pose &p = f.avatar.pose;
+	f.markers = {{"lhand", p.position[model::kLHand], true, true}, {"head_a", p.position[model::kHead] + Vec3(0, 0.2, 0), true, true},
+		     {"rfoot", p.position[model::kRToe] + Vec3(0.05, 0.0, 0.0), false, true}};
+	f.overlays.com = model::centreOfMass(f.avatar.skeleton, p);
+	f.overlays.xcom = Vec3(0.05, 0.0, 0.25);
+	f.overlays.supportPolygon = {{-0.2, 0, -0.1}, {0.2, 0, -0.1}, {0.2, 0, 0.2}, {-0.2, 0, 0.2}};
+	f.overlays.contacts = {{Vec3(0.3, 0.0, 0.4), Vec3(0, 1, 0), 600.0}};
+	f.overlays.weights = {{"right arm", 1.0f, {model::kRUpperArm, model::kRForearm}}};
+	render::Image base = r->render(f);
+
+	auto changed = [&](const render::Image &img, auto near) {
+		int n = 0, stray = 0;
+		for (int y = 0; y < h; ++y)
+			for (int x = 0; x < w; ++x)
+				if (std::memcmp(img.at(x, y), base.at(x, y), 3) != 0) {
+					++n;
+					stray += near(glm::dvec2(x, y)) ? 0 : 1;
+				}
+		return std::pair{n, stray};
+	};
+	auto nearPoints = [&](std::vector<Vec3> pts, double radius) {
+		std::vector<glm::dvec2> px;
+		for (const Vec3 &q : pts)
+			if (auto pp = render::projectToPixel(f.camera, w, h, q))
+				px.push_back(*pp);
+		return [px, radius](glm::dvec2 q) {
+			for (const glm::dvec2 &c : px)
+				if (glm::length(q - c) < radius)
+					return true;
+			return false;
+		};
+	};
+
+	render::Frame g = f;
+	g.view.markers = true;
+	render::writePng(r->render(g), outDir() + "/overlay_markers.png");
+	std::vector<Vec3> mk;
+	for (const render::Marker &m : f.markers)
+		mk.push_back(m.p);
+	// A marker's sphere, and its label from 6 px to its right (at most
+	// 60 px long, one line of text high).
+	std::vector<glm::dvec2> mpx;
+	for (const Vec3 &q : mk)
+		mpx.push_back(*render::projectToPixel(f.camera, w, h, q));
+	auto nearMarker = [&](glm::dvec2 q) {
+		for (const glm::dvec2 &m : mpx)
+			if (q.x > m.x - 8 && q.x < m.x + 66 && q.y > m.y - 14 && q.y < m.y + 10)
+				return true;
+		return false;
+	};
+	auto [n, stray] = changed(r->render(g), nearMarker);
+	EXPECT_GT(n, 30) << "markers";
+	EXPECT_EQ(stray, 0) << "markers";
+
+	g = f;
+	g.view.balance = true;
+	std::vector<Vec3> bal = f.overlays.supportPolygon;
+	bal.push_back(*f.overlays.com);
+	bal.push_back(*f.overlays.xcom);
+	for (double t = 0.0; t <= 1.0; t += 0.05) { // the plumb line and the polygon's edges
+		bal.push_back(Vec3(f.overlays.com->x, f.overlays.com->y * t, f.overlays.com->z));
+		for (size_t i = 0; i < 4; ++i)
+			bal.push_back(glm::mix(f.overlays.supportPolygon[i], f.overlays.supportPolygon[(i + 1) % 4], t));
+	}
+	std::tie(n, stray) = changed(r->render(g), nearPoints(bal, 8.0));
+	EXPECT_GT(n, 100) << "balance";
+	EXPECT_EQ(stray, 0) << "balance";
+
+	g = f;
+	g.view.contacts = true;
+	Vec3 c = f.overlays.contacts[0].p;
+	std::tie(n, stray) = changed(r->render(g), nearPoints({c, c + Vec3(0, 0.2, 0), c + Vec3(0, 0.4, 0)}, 8.0));
+	EXPECT_GT(n, 20) << "contacts";
+	EXPECT_EQ(stray, 0) << "contacts";
+
+	g = f;
+	g.view.weights = true;
+	auto arm = projectCapsules(f.avatar, f.camera, w, h);
+	std::vector<Projected> tinted = {arm[model::kRUpperArm], arm[model::kRForearm]};
+	std::tie(n, stray) = changed(r->render(g), [&](glm::dvec2 q) { return outlineDistance(q, tinted) < 2.0; });
+	EXPECT_GT(n, 50) << "weights";
+	EXPECT_EQ(stray, 0) << "weights";
 }

@@ -64,6 +64,16 @@ void addCharacter(SceneGeometry &g, const Character &c, Colour fallback, bool hi
 		const model::Capsule &k = caps[size_t(s)];
 		g.bodies.push_back(instance(k.a, k.b, k.radius, col, 0.0f));
 	}
+	if (!hideHead) {
+		// A dark visor band across the front of the head, so which way a
+		// character looks reads from any side.
+		const model::Capsule &h = caps[model::kHead];
+		const model::Quat &q = c.pose.rotation[model::kHead];
+		double up = 0.55 * glm::length(c.skeleton.tip[model::kHead]), r = h.radius;
+		Vec3 centre = c.pose.position[model::kHead] + q * Vec3(0.0, up, 0.78 * r);
+		Vec3 half = q * Vec3(0.42 * r, 0.0, 0.0);
+		g.bodies.push_back(instance(centre - half, centre + half, 0.28 * r, Colour{0.06f, 0.07f, 0.09f}, 0.0f));
+	}
 }
 
 Vec3 onFloor(const Vec3 &p, double y) { return Vec3(p.x, y, p.z); }

@@ -54,9 +54,11 @@ struct SceneGeometry {
 // player, who faces +Z).
 constexpr float kLightDir[3] = {0.3909f, 0.8687f, -0.3041f};
 
-// Segment colour of a character: the base colour, the left side lighter
-// than the right, the head a little lighter still, then tinted by the part
-// weights when the weights overlay is on.
+// Per character: 20 segment capsules and a dark visor across the front of
+// the head (none of them for the avatar's head in first person: 19, no
+// visor). Segment colour: the base colour, the left side lighter than the
+// right, the head a little lighter still, then tinted by the part weights
+// when the weights overlay is on.
 SceneGeometry buildSceneGeometry(const Frame &frame);
 
 // Colour of a weight on the overlay ramp (0: cool grey, 1: orange).

@@ -243,15 +243,15 @@ TEST(SceneGeometry, BodiesOverlaysAndToggles)
 	f.overlays.contacts = {{Vec3(0.1, 0.0, 0.0), Vec3(0, 1, 0), 0.0}};
 	f.overlays.weights = {{"left arm", 1.0f, {model::kLUpperArm}}};
 
-	// Everything off: 20 + 20 body capsules, no overlays.
+	// Everything off: 20 capsules and a visor per character, no overlays.
 	render::SceneGeometry g = render::buildSceneGeometry(f);
-	EXPECT_EQ(g.bodies.size(), 40u);
+	EXPECT_EQ(g.bodies.size(), 42u);
 	EXPECT_TRUE(g.overlays.empty());
 	EXPECT_TRUE(g.floorTriangles.empty());
 	render::SceneGeometry plain = g;
 	// Neither character has a colour: avatar blue, opponent red.
 	EXPECT_GT(g.bodies[0].colour[2], g.bodies[0].colour[0] + 0.3f);
-	EXPECT_GT(g.bodies[20].colour[0], g.bodies[20].colour[2] + 0.3f);
+	EXPECT_GT(g.bodies[21].colour[0], g.bodies[21].colour[2] + 0.3f);
 
 	// Markers: the two with positions (one seen, one faint); balance: 4
 	// edges + CoM sphere and stick + XcoM sphere and stick + the polygon
@@ -273,16 +273,16 @@ TEST(SceneGeometry, BodiesOverlaysAndToggles)
 	// Weights tint only the listed segment of the avatar.
 	f.view.weights = true;
 	g = render::buildSceneGeometry(f);
-	for (size_t s = 0; s < 40; ++s) {
+	for (size_t s = 0; s < 42; ++s) {
 		bool same = g.bodies[s].colour[0] == plain.bodies[s].colour[0] &&
 			    g.bodies[s].colour[2] == plain.bodies[s].colour[2];
 		EXPECT_EQ(same, s != size_t(model::kLUpperArm)) << "segment " << s;
 	}
 
-	// First person hides the avatar's head, nothing else.
+	// First person hides the avatar's head and visor, nothing else.
 	f.view.weights = false;
 	f.camera.firstPerson = true;
-	EXPECT_EQ(render::buildSceneGeometry(f).bodies.size(), 39u);
+	EXPECT_EQ(render::buildSceneGeometry(f).bodies.size(), 40u);
 }
 
 TEST(SceneGeometry, ShadowRectangleHoldsEveryShadow)

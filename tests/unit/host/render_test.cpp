@@ -3,7 +3,7 @@
 // context at all; any other failure is a failure.
 //
 // The golden image: tests/fixtures/host/render/golden_booth.png, compared
-// within the tolerance stated in GoldenImage below.
+// within the tolerance stated at GoldenDiff below.
 // Regenerate it with tests/fixtures/host/render/regenerate.sh.
 #include <gtest/gtest.h>
 
@@ -300,13 +300,37 @@ render::Frame goldenFrame(int w, int h)
 
 } // namespace
 
+// The golden tolerance: at most 0.1 % of pixels may differ by more than 24
+// levels in any channel, and the mean absolute difference must stay under
+// 0.15 levels. That leaves room for rounding differences between Mesa builds
+// and CPUs (llvmpipe's vector width; here the difference is 0); SameFramePixels
+// checks that an elbow bent 50 degrees more (356 pixels, mean 0.24), the
+// opponent gone and the box panel gone each fall outside it.
+struct GoldenDiff {
+	int bad = 0;       // pixels off by more than 24 levels
+	double mean = 0.0; // mean absolute difference per channel
+	bool within(int w, int h) const { return bad <= w * h / 1000 && mean < 0.15; }
+};
+
+GoldenDiff goldenDiff(const render::Image &a, const render::Image &b)
+{
+	GoldenDiff d;
+	double sum = 0.0;
+	for (size_t i = 0; i < a.rgba.size(); i += 4) {
+		int worst = 0;
+		for (int c = 0; c < 3; ++c) {
+			int v = std::abs(int(a.rgba[i + size_t(c)]) - int(b.rgba[i + size_t(c)]));
+			worst = std::max(worst, v);
+			sum += v;
+		}
+		d.bad += worst > 24;
+	}
+	d.mean = sum / (double(a.width) * a.height * 3);
+	return d;
+}
+
 TEST(RenderGolden, BoothSceneMatchesTheGoldenImage)
 {
-	// Tolerance: at most 0.5 % of pixels may differ by more than 24 levels
-	// in any channel, and the mean absolute difference must stay under 1.5
-	// levels. That absorbs rounding differences between Mesa builds and
-	// CPUs (llvmpipe vector width) but not a moved limb, a lost shadow, a
-	// changed colour or a missing HUD panel (each changes several percent).
 	const int w = 400, h = 225;
 	HEADLESS_OR_SKIP(r, w, h);
 	render::Image img = r->render(goldenFrame(w, h));
@@ -323,35 +347,39 @@ TEST(RenderGolden, BoothSceneMatchesTheGoldenImage)
 	}
 	ASSERT_EQ(golden.width, w);
 	ASSERT_EQ(golden.height, h);
-	int bad = 0;
-	double sum = 0.0;
-	for (size_t i = 0; i < img.rgba.size(); i += 4) {
-		int worst = 0;
-		for (int c = 0; c < 3; ++c) {
-			int d = std::abs(int(img.rgba[i + size_t(c)]) - int(golden.rgba[i + size_t(c)]));
-			worst = std::max(worst, d);
-			sum += d;
-		}
-		bad += worst > 24;
-	}
-	double mean = sum / (double(w) * h * 3);
+	GoldenDiff d = goldenDiff(img, golden);
+	std::printf("golden: %d pixels off by > 24 levels (limit %d), mean difference %.3f levels (limit 0.15)\n",
+		    d.bad, w * h / 1000, d.mean);
 	std::string saved = outDir() + "/golden_booth_actual.png";
-	if (bad > w * h / 200 || mean > 1.5)
+	if (!d.within(w, h))
 		render::writePng(img, saved);
-	EXPECT_LE(bad, w * h / 200) << "pixels off by > 24 levels; this run's picture: " << saved;
-	EXPECT_LT(mean, 1.5) << "mean difference; this run's picture: " << saved;
+	EXPECT_TRUE(d.within(w, h)) << "this run's picture: " << saved;
 }
 
-TEST(RenderGolden, SameFrameSamePixels)
+TEST(RenderGolden, SameFramePixels)
 {
-	const int w = 256, h = 144;
+	// The same frame twice gives identical pixels; each of these changes
+	// falls outside the golden tolerance: an elbow bent 50 degrees more, the
+	// opponent gone, the box panel gone.
+	const int w = 400, h = 225;
 	HEADLESS_OR_SKIP(r, w, h);
 	render::Frame f = goldenFrame(w, h);
 	render::Image a = r->render(f), b = r->render(f);
 	EXPECT_EQ(a.rgba, b.rgba);
-	// And a changed pose changes the picture.
-	f.avatar = pose(0.0, 0.0, 0.15, 1.72, 0.2, 0.0, 0.0);
-	EXPECT_NE(r->render(f).rgba, a.rgba);
+	render::Frame g = f;
+	g.avatar = pose(0.0, 0.0, 0.15, 1.72, 1.1, 1.4 - 0.87, 0.5);
+	GoldenDiff elbow = goldenDiff(r->render(g), a);
+	g = f;
+	g.opponent.reset();
+	GoldenDiff opponent = goldenDiff(r->render(g), a);
+	g = f;
+	g.hud.box.reset();
+	GoldenDiff box = goldenDiff(r->render(g), a);
+	std::printf("elbow: %d px, mean %.2f; opponent: %d px, mean %.2f; box panel: %d px, mean %.2f\n", elbow.bad,
+		    elbow.mean, opponent.bad, opponent.mean, box.bad, box.mean);
+	EXPECT_FALSE(elbow.within(w, h));
+	EXPECT_FALSE(opponent.within(w, h));
+	EXPECT_FALSE(box.within(w, h));
 }
 
 namespace {

@@ -1,6 +1,7 @@
 // render/camera_math.cpp - see camera_math.hpp.
 #include "render/camera_math.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -9,12 +10,25 @@ namespace doppel::render {
 
 glm::dmat4 viewMatrix(const CameraView &c)
 {
-	return glm::lookAt(c.eye, c.target, c.up);
+	// A degenerate view (target on the eye, up along the view) would give
+	// NaNs: look along +Z, and pick another up.
+	Vec3 dir = c.target - c.eye;
+	if (!(glm::length(dir) > 1e-9))
+		dir = Vec3(0.0, 0.0, 1.0);
+	dir = glm::normalize(dir);
+	Vec3 up = c.up;
+	if (!(glm::length(glm::cross(dir, up)) > 1e-6 * std::max(1.0, glm::length(up))))
+		up = std::abs(dir.y) < 0.9 ? Vec3(0.0, 1.0, 0.0) : Vec3(0.0, 0.0, 1.0);
+	return glm::lookAt(c.eye, c.eye + dir, up);
 }
 
 glm::dmat4 projectionMatrix(const CameraView &c, double aspect)
 {
-	return glm::perspective(glm::radians(c.fovYDeg), aspect, c.nearPlane, c.farPlane);
+	// Out-of-range values are clamped to something drawable.
+	double fov = std::clamp(std::isfinite(c.fovYDeg) ? c.fovYDeg : 50.0, 1.0, 170.0);
+	double n = std::isfinite(c.nearPlane) && c.nearPlane > 1e-4 ? c.nearPlane : 1e-4;
+	double f = std::isfinite(c.farPlane) && c.farPlane > n * 1.001 ? c.farPlane : n * 1e5;
+	return glm::perspective(glm::radians(fov), aspect, n, f);
 }
 
 std::optional<glm::dvec2> projectToPixel(const CameraView &c, int width, int height, const Vec3 &world)

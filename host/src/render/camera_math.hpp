@@ -13,8 +13,11 @@
 
 namespace doppel::render {
 
+// A degenerate view (target on the eye, up along the view direction) looks
+// along +Z with another up instead of giving NaNs.
 glm::dmat4 viewMatrix(const CameraView &c);
-// OpenGL clip space (z in [-1, 1]); aspect = width / height.
+// OpenGL clip space (z in [-1, 1]); aspect = width / height. The field of
+// view is clamped to 1..170 degrees, the planes to 0.1 mm < near < far.
 glm::dmat4 projectionMatrix(const CameraView &c, double aspect);
 
 // Pixel position of a world point in a width x height picture, or nullopt

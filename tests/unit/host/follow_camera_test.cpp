@@ -72,6 +72,29 @@ TEST(ProjectToPixel, CentreAndEdges)
 	EXPECT_FALSE(render::projectToPixel(v, 200, 100, Vec3(0.0, 1.0, -6.0))); // behind the eye
 }
 
+TEST(ProjectToPixel, DegenerateViewsStayFinite)
+{
+	// Legend: eye on the target; up along the view; zero field of view and
+	// far before near. Each must still map a point to finite pixels or none.
+	render::CameraView a, b, c;
+	a.target = a.eye;
+	b.eye = Vec3(0.0, 5.0, 0.0);
+	b.target = Vec3(0.0, 0.0, 0.0);
+	b.up = Vec3(0.0, 1.0, 0.0);
+	c.fovYDeg = 0.0;
+	c.nearPlane = 2.0;
+	c.farPlane = 1.0;
+	for (const render::CameraView &v : {a, b, c}) {
+		glm::dmat4 m = render::projectionMatrix(v, 1.5) * render::viewMatrix(v);
+		for (int i = 0; i < 4; ++i)
+			for (int j = 0; j < 4; ++j)
+				EXPECT_TRUE(std::isfinite(m[i][j]));
+	}
+	auto p = render::projectToPixel(b, 100, 100, Vec3(0.0, 0.0, 0.0));
+	ASSERT_TRUE(p);
+	EXPECT_NEAR(p->x, 49.5, 1e-6);
+}
+
 TEST(FollowCamera, BehindAndAboveTheAvatarForAnyHeading)
 {
 	// Legend: heading of the avatar; no opponent. The camera must sit

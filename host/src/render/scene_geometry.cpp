@@ -183,6 +183,20 @@ SceneGeometry buildSceneGeometry(const Frame &f)
 			g.overlays.push_back(instance(c.p, c.p + n * len, 0.008, Colour{0.10f, 0.85f, 0.95f}, 0.8f));
 		}
 
+	// Non-finite input (a diverged simulation, a bad file) is dropped here
+	// rather than poisoning the shadow fit and the floor for the whole frame.
+	auto bad = [](const CapsuleInstance &k) {
+		return !(std::isfinite(k.a[0]) && std::isfinite(k.a[1]) && std::isfinite(k.a[2]) && std::isfinite(k.b[0]) &&
+			 std::isfinite(k.b[1]) && std::isfinite(k.b[2]) && std::isfinite(k.radius) && k.radius >= 0.0f);
+	};
+	g.bodies.erase(std::remove_if(g.bodies.begin(), g.bodies.end(), bad), g.bodies.end());
+	g.overlays.erase(std::remove_if(g.overlays.begin(), g.overlays.end(), bad), g.overlays.end());
+	for (float v : g.floorTriangles)
+		if (!std::isfinite(v)) {
+			g.floorTriangles.clear();
+			break;
+		}
+
 	// Shadow footprint: every body end point and where the light ray
 	// through it meets the floor, padded by its radius and the blur.
 	float lo[2] = {1e9f, 1e9f}, hi[2] = {-1e9f, -1e9f};

@@ -59,6 +59,8 @@ constexpr float kLightDir[3] = {0.3909f, 0.8687f, -0.3041f};
 // visor). Segment colour: the base colour, the left side lighter than the
 // right, the head a little lighter still, then tinted by the part weights
 // when the weights overlay is on.
+// Capsules with non-finite ends or radius are left out (and the support
+// polygon when any of its points is not finite).
 SceneGeometry buildSceneGeometry(const Frame &frame);
 
 // Colour of a weight on the overlay ramp (0: cool grey, 1: orange).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "render/camera_math.hpp"
@@ -306,6 +307,20 @@ TEST(SceneGeometry, BodiesOverlaysAndToggles)
 	f.view.weights = false;
 	f.camera.firstPerson = true;
 	EXPECT_EQ(render::buildSceneGeometry(f).bodies.size(), 40u);
+}
+
+TEST(SceneGeometry, NonFiniteInputIsLeftOut)
+{
+	render::Frame f;
+	f.avatar = standing(0.0, 0.0, 0.0, 1.7);
+	f.avatar.pose.position[model::kLHand].x = std::nan("");
+	f.view.balance = true;
+	f.overlays.supportPolygon = {{0, 0, 0}, {0.1, 0, 0}, {0.1, 0, std::numeric_limits<double>::infinity()}};
+	render::SceneGeometry g = render::buildSceneGeometry(f);
+	EXPECT_EQ(g.bodies.size(), 20u); // the hand capsule gone, the visor kept
+	EXPECT_TRUE(g.floorTriangles.empty());
+	for (float v : g.shadowRect)
+		EXPECT_TRUE(std::isfinite(v));
 }
 
 TEST(SceneGeometry, ShadowRectangleHoldsEveryShadow)

@@ -131,17 +131,15 @@ class Scene {
 public:
 	Scene(std::vector<io::PostureRecord> recs, const Options &o) : recs_(std::move(recs)), opt_(o)
 	{
-		for (const io::PostureRecord &r : recs_)
-			chars_.push_back(render::characterFromRecord(r));
-		if (o.opponent && !chars_.empty()) {
+		if (o.opponent && !recs_.empty()) {
 			// Facing the avatar's first heading, 1.7 m beyond the furthest
 			// point the recording reaches that way, so a walk stops short of it.
-			const render::Character &a = chars_[0];
+			const render::Character a = character(0);
 			double h = render::headingOf(a.pose);
 			model::Vec3 p = a.pose.position[model::kPelvis], fwd(std::sin(h), 0.0, std::cos(h));
 			double reach = 0.0;
-			for (const render::Character &c : chars_)
-				reach = std::max(reach, glm::dot(c.pose.position[model::kPelvis] - p, fwd));
+			for (const io::PostureRecord &r : recs_)
+				reach = std::max(reach, glm::dot(r.origins[model::kPelvis] - p, fwd));
 			// Half a metre to the avatar's right, so the camera behind the
 			// avatar sees it past the avatar's shoulder.
 			model::Vec3 right(-fwd.z, 0.0, fwd.x); // +X is the performer's left
@@ -157,7 +155,7 @@ public:
 	render::Frame frame(size_t i, const render::CameraView &cam, const Options &o) const
 	{
 		render::Frame f;
-		f.avatar = chars_[i];
+		f.avatar = character(i);
 		if (opponent_)
 			f.opponent = *opponent_;
 		f.camera = cam;
@@ -179,11 +177,19 @@ public:
 
 	render::FollowSubject subject(size_t i) const
 	{
-		return render::subjectOf(chars_[i], opponent_ ? &*opponent_ : nullptr);
+		return render::subjectOf(character(i), opponent_ ? &*opponent_ : nullptr);
 	}
 
 private:
-	model::Vec3 com(size_t i) const { return model::centreOfMass(chars_[i].skeleton, chars_[i].pose); }
+	// Characters are made when drawn (two FK passes), not held for the
+	// whole recording.
+	render::Character character(size_t i) const { return render::characterFromRecord(recs_[i]); }
+
+	model::Vec3 com(size_t i) const
+	{
+		render::Character c = character(i);
+		return model::centreOfMass(c.skeleton, c.pose);
+	}
 
 	void balance(size_t i, render::Overlays &o) const
 	{
@@ -192,12 +198,13 @@ private:
 		size_t a = i > 0 ? i - 1 : i, b = i + 1 < recs_.size() ? i + 1 : i;
 		double dt = recs_[b].t - recs_[a].t;
 		model::Vec3 v = dt > 1e-6 ? (com(b) - com(a)) / dt : model::Vec3(0.0);
-		const model::Skeleton &s = chars_[i].skeleton;
+		const render::Character ch = character(i);
+		const model::Skeleton &s = ch.skeleton;
 		double leg = glm::length(s.offset[model::kLShin]) + glm::length(s.offset[model::kLFoot]) + 0.05;
 		double w0 = std::sqrt(9.81 / std::max(0.3, leg));
 		o.xcom = model::Vec3(c.x + v.x / w0, 0.0, c.z + v.z / w0);
 		std::vector<model::Vec3> low;
-		auto caps = model::collisionCapsules(s, chars_[i].pose);
+		auto caps = model::collisionCapsules(s, ch.pose);
 		for (int seg : {model::kLFoot, model::kLToe, model::kRFoot, model::kRToe})
 			for (const model::Vec3 &p : {caps[size_t(seg)].a, caps[size_t(seg)].b})
 				if (p.y - caps[size_t(seg)].radius < 0.04) {
@@ -247,7 +254,6 @@ private:
 
 	std::vector<io::PostureRecord> recs_;
 	Options opt_;
-	std::vector<render::Character> chars_;
 	std::optional<render::Character> opponent_;
 	std::map<int64_t, std::vector<render::Marker>> markers_;
 };

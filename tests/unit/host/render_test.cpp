@@ -17,6 +17,8 @@
 #include <memory>
 #include <tuple>
 
+#include <unistd.h>
+
 #include "render/camera_math.hpp"
 #include "render/follow_camera.hpp"
 #include "render/posture_scene.hpp"
@@ -483,24 +485,29 @@ TEST(RenderOutput, PngRoundTripAndErrors)
 	render::Image img(7, 5);
 	for (size_t i = 0; i < img.rgba.size(); ++i)
 		img.rgba[i] = uint8_t(i % 4 == 3 ? 255 : (i * 37) & 0xff);
-	std::string p = outDir() + "/roundtrip.png";
+	// A folder of its own: other test processes write into outDir() at the
+	// same time, and this test checks that no temporary file is left.
+	std::string dir = outDir() + "/png_" + std::to_string(::getpid());
+	std::filesystem::create_directories(dir);
+	std::string p = dir + "/roundtrip.png";
 	render::writePng(img, p);
 	render::Image back = render::readPng(p);
 	EXPECT_EQ(back.width, 7);
 	EXPECT_EQ(back.height, 5);
 	EXPECT_EQ(back.rgba, img.rgba);
-	EXPECT_THROW(render::writePng(img, outDir() + "/no/such/dir/x.png"), render::RenderError);
-	EXPECT_THROW(render::readPng(outDir() + "/missing.png"), render::RenderError);
-	std::ofstream(outDir() + "/not.png") << "hello";
+	EXPECT_THROW(render::writePng(img, dir + "/no/such/dir/x.png"), render::RenderError);
+	EXPECT_THROW(render::readPng(dir + "/missing.png"), render::RenderError);
+	std::ofstream(dir + "/not.png") << "hello";
 	try {
-		render::readPng(outDir() + "/not.png");
+		render::readPng(dir + "/not.png");
 		ADD_FAILURE() << "read a text file as PNG";
 	} catch (const render::RenderError &e) {
 		EXPECT_NE(std::string(e.what()).find("not a PNG"), std::string::npos) << e.what();
 	}
 	// No temporary file left behind by the failed or the good writes.
-	for (const auto &e : std::filesystem::directory_iterator(outDir()))
+	for (const auto &e : std::filesystem::directory_iterator(dir))
 		EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+	std::filesystem::remove_all(dir);
 	render::Image sheet = render::contactSheet({img, img, img}, 2, 14);
 	EXPECT_EQ(sheet.width, 28);
 	EXPECT_EQ(sheet.height, 20);

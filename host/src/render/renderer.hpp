@@ -58,7 +58,8 @@ public:
 	Renderer(const Renderer &) = delete;
 	Renderer &operator=(const Renderer &) = delete;
 
-	// Draws the frame into the target (viewport = the whole target).
+	// Draws the frame into the target (viewport = the whole target). Throws
+	// RenderError for a target without pixels.
 	HudLayout draw(const Frame &frame, const RenderTarget &target);
 
 private:

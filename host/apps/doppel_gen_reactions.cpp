@@ -26,7 +26,8 @@ namespace {
 const char *kHelp =
 	"usage: doppel-gen-reactions [--out DIR] [--seed N] [--directions N] [--sizes LIST]\n"
 	"                            [--segments LIST] [--bodies LIST] [--frame-rate HZ]\n"
-	"                            [--duration S] [--no-stepping] [--mjcf FILE] [--quiet]\n"
+	"                            [--duration S] [--push-time S] [--no-stepping]\n"
+	"                            [--mjcf FILE] [--quiet]\n"
 	"Push a PD-driven MuJoCo ragdoll of the human model from a standing pose and\n"
 	"write one clip per pushed segment x direction x impulse: DIR/NAME.bvh (metres)\n"
 	"and DIR/NAME.json (format doppel-reaction, version 1). NAME is\n"
@@ -48,6 +49,8 @@ const char *kHelp =
 	"                     (default average,small,large)\n"
 	"  --frame-rate HZ    recorded frames per second, a divisor of 1200 (default 60)\n"
 	"  --duration S       longest clip, seconds (default 3.0)\n"
+	"  --push-time S      the push is a constant force over S seconds (default\n"
+	"                     0.03: a blow, as the avatar's impacts are)\n"
 	"  --no-stepping      disable the protective steps\n"
 	"  --mjcf FILE        also write the ragdoll's MJCF model (first body)\n"
 	"  --quiet            no per-clip line\n";
@@ -105,7 +108,7 @@ int main(int argc, char **argv)
 {
 	cli::Args args(argc, argv,
 		       {"--out", "--seed", "--directions", "--sizes", "--segments", "--bodies", "--frame-rate",
-			"--duration", "--mjcf"},
+			"--duration", "--push-time", "--mjcf"},
 		       {"--no-stepping", "--quiet"});
 	if (args.help()) {
 		std::fputs(kHelp, stdout);
@@ -116,6 +119,7 @@ int main(int argc, char **argv)
 	const int directions = static_cast<int>(args.num("--directions", 8, 1, 360));
 	const double frameRate = args.num("--frame-rate", 60, 1, 1200);
 	const double duration = args.num("--duration", 3.0, 1.0, 30.0);
+	const double pushTime = args.num("--push-time", 0.03, 0.001, 1.0);
 	if (!args.error().empty()) {
 		std::fprintf(stderr, "doppel-gen-reactions: %s\n", args.error().c_str());
 		return 2;
@@ -205,6 +209,7 @@ int main(int argc, char **argv)
 				push.segment = seg;
 				push.direction = model::Vec3(std::sin(a), 0.0, std::cos(a));
 				push.impulse = sizes[si] * (seg == model::kHead ? 0.5 : 1.0);
+				push.duration = pushTime;
 				// One seed per clip, so a clip does not change when others are added.
 				opt.seed = static_cast<std::uint64_t>(seed) * 1000003u + static_cast<std::uint64_t>(clipIndex);
 				char name[64];

@@ -147,6 +147,14 @@ const BalanceState &BalanceTracker::update(const Pose &pose, double dt)
 	return s;
 }
 
+BalanceKey reactionKey(const BalanceState &now, const BalanceState &atImpact)
+{
+	BalanceKey k = now.key;
+	k[0] -= atImpact.comKey[0];
+	k[1] -= atImpact.comKey[1];
+	return k;
+}
+
 float keyDistance(const BalanceKey &a, const BalanceKey &b, float wXcom, float wJ)
 {
 	float e = wXcom * std::hypot(a[0] - b[0], a[1] - b[1]);

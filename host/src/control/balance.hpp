@@ -13,15 +13,14 @@
 // character's left, y = world up, z = the character's front (the pelvis
 // +Z axis projected on the floor; its +X when the pelvis faces straight up
 // or down).
-//   [0..1]   XcoM relative to the midpoint of the ankles, on the floor (x, z),
-//            minus where the CoM itself stood relative to them at the
-//            impact (BalanceState::comKey of that moment; the reaction
-//            database and the coordinator subtract it): the shift the
-//            impact caused, so bodies that stand with their weight further
-//            forward or back compare. The XcoM height is left out, since a
-//            falling clip's key, taken up to 0.2 s after its impact, already
-//            has the CoM dropping, which an avatar searched at its impact
-//            cannot show yet;
+//   [0..1]   XcoM relative to the midpoint of the ankles, on the floor (x, z);
+//            in a reaction's key (reactionKey(), used by the reaction
+//            database and the coordinator alike) minus where the CoM itself
+//            stood relative to them at the impact (comKey of that moment):
+//            the shift the impact caused, so bodies that stand with their
+//            weight further forward or back compare. The XcoM height is
+//            left out: a falling clip's key already has the CoM dropping,
+//            which an avatar searched right after its impact cannot show;
 //   [2..4]   XEE of the left wrist relative to the left shoulder;
 //   [5..7]   XEE of the right wrist relative to the right shoulder;
 //   [8..10]  XEE of the left ankle relative to the left hip;
@@ -88,9 +87,15 @@ struct BalanceState {
 	// value" that the search keeps the largest of.
 	double magnitude = 0.0;
 	// The CoM relative to the ankles' midpoint on the floor (x, z), in the
-	// key's units: subtract it, taken at the impact, from key[0..1].
+	// key's units.
 	std::array<float, 2> comKey{};
 };
+
+// The search and index key of @now for a reaction to an impact whose
+// balance state (just before it) was @atImpact: now.key minus
+// atImpact.comKey in [0..1] (see the header comment). The reaction
+// database and the coordinator both call it.
+BalanceKey reactionKey(const BalanceState &now, const BalanceState &atImpact);
 
 // Balance of a character over time (one update per step or clip frame).
 class BalanceTracker {

@@ -154,7 +154,7 @@ void AvatarController::impact(const Impact &hit)
 		avatarRefHeading_ = headingOf(a.rotation[kPelvis]);
 		inputRefHeading_ = headingOf(in.rotation[kPelvis]);
 		inputRefSupport_ = playerSupport(in);
-		comRef_ = status_.balance.comKey;
+		impactBalance_ = status_.balance;
 	}
 }
 
@@ -239,9 +239,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 				r_.bestTime = status_.t;
 			}
 			if (t - r_.searchStart >= opt_.searchWindow) {
-				BalanceKey query = r_.best.key;
-				query[0] -= comRef_[0];
-				query[1] -= comRef_[1];
+				const BalanceKey query = reactionKey(r_.best, impactBalance_);
 				const int found = lib_.index.nearest(query);
 				// A clip that recovers without a step says this impact is
 				// recovered in the active control phase: type (a) goes on

@@ -98,7 +98,7 @@ struct ControllerOptions {
 	double rate = 100.0;       // Hz, >= 100
 	Gains gains{};
 	WeightOptions weights{};
-	double searchWindow = 0.1; // s of balance watched after it is lost
+	double searchWindow = kSearchWindow; // s of balance watched after it is lost (clip keys: the same)
 	double contactHeight = 0.05; // m, support polygon
 	double footContactLift = 0.03; // m above the standing ankle height
 	double footContactSpeed = 0.3; // m/s, horizontal
@@ -217,7 +217,7 @@ private:
 	Vec3 avatarRef_{0.0}, inputRef_{0.0};
 	double avatarRefHeading_ = 0.0, inputRefHeading_ = 0.0;
 	std::vector<Point2> inputRefSupport_;
-	std::array<float, 2> comRef_{}; // BalanceState::comKey at the impact
+	BalanceState impactBalance_; // the balance state just before the impact
 };
 
 } // namespace doppel::control

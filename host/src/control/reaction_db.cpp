@@ -43,7 +43,7 @@ std::vector<BalanceState> clipBalance(const MotionClip &clip)
 	return out;
 }
 
-void analyzeReaction(ReactionClip &clip, double impactTime)
+void analyzeReaction(ReactionClip &clip, double impactTime, double searchWindow)
 {
 	const MotionClip &m = clip.motion;
 	if (m.frames.size() < 3)
@@ -59,16 +59,26 @@ void analyzeReaction(ReactionClip &clip, double impactTime)
 	Keytimes k;
 	k.impact = impactTime;
 	k.end = m.duration();
-	// Index key: the largest |XcoM| within 0.2 s after the impact. The
-	// first frame's velocity is zero, so frame 0 never wins by default.
-	size_t best = std::min(fi + 1, n - 1);
-	for (size_t i = best; i <= frameAt(impactTime + 0.2); ++i)
+	// Index key: the live search's procedure (coordinator.hpp) run on the
+	// clip, inside the paper's 0.2 s after the impact: from the first
+	// frame whose XcoM is outside the support polygon, the largest |XcoM|
+	// over the next searchWindow seconds; without a loss of balance in
+	// those 0.2 s, the largest |XcoM| in them. The first frame's velocity
+	// is zero, so frame 0 never wins by default.
+	const size_t keyEnd = frameAt(impactTime + kKeyRange);
+	size_t from = std::min(fi + 1, n - 1), to = keyEnd;
+	for (size_t i = from; i <= keyEnd; ++i)
+		if (!bal[i].inside) {
+			from = i;
+			to = std::min(keyEnd, frameAt(static_cast<double>(i) * h + searchWindow));
+			break;
+		}
+	size_t best = from;
+	for (size_t i = from; i <= to; ++i)
 		if (bal[i].magnitude > bal[best].magnitude)
 			best = i;
 	k.key = static_cast<double>(best) * h;
-	clip.key = bal[best].key;
-	clip.key[0] -= bal[fi].comKey[0];
-	clip.key[1] -= bal[fi].comKey[1];
+	clip.key = reactionKey(bal[best], bal[fi]);
 
 	std::vector<Pose> poses;
 	poses.reserve(n);

@@ -6,8 +6,15 @@
 // analyzeReaction() unless given:
 //   impact  - the first keytime: when the impact is applied (from the
 //             clip's sidecar);
-//   key     - where the index key is taken: the largest balance value
-//             |XcoM| (BalanceState::magnitude) in [impact, impact + 0.2 s];
+//   key     - where the index key is taken, by the procedure the live
+//             search uses (coordinator.hpp), so that clip keys and search
+//             keys describe the same moment of a reaction: from the first
+//             frame after the impact whose XcoM is outside the support
+//             polygon (the loss of balance), the largest balance value
+//             |XcoM| (BalanceState::magnitude) over the next searchWindow
+//             seconds, all within the paper's [impact, impact + 0.2 s]; a
+//             clip that does not lose its balance in that range takes the
+//             largest |XcoM| in it (the paper's rule);
 //   phase2  - start of the active control with protective steps: the first
 //             lift-off of a foot after the impact (ankle 3 cm above its
 //             height at the impact); key + 0.3 s if no foot lifts;
@@ -34,6 +41,12 @@ enum class Outcome { kRecover, kStep, kFall };
 std::optional<Outcome> outcomeFromName(const std::string &name);
 const char *outcomeName(Outcome o);
 
+// Seconds of balance watched after it is lost, by the live search
+// (ControllerOptions::searchWindow) and by the clip keys.
+constexpr double kSearchWindow = 0.1;
+// The range after a clip's impact where its key is looked for (section 5.1).
+constexpr double kKeyRange = 0.2;
+
 struct Keytimes {
 	double impact = 0.0, key = 0.0, phase2 = 0.0, phase3 = 0.0, end = 0.0;
 };
@@ -48,7 +61,7 @@ struct ReactionClip {
 // Keytimes and index key of a clip from its motion and the impact time.
 // Throws std::invalid_argument when the clip is shorter than 3 frames or the
 // impact time lies outside it.
-void analyzeReaction(ReactionClip &clip, double impactTime);
+void analyzeReaction(ReactionClip &clip, double impactTime, double searchWindow = kSearchWindow);
 
 // The balance states of a clip, one per frame (velocities by finite
 // differences, the first frame's zero).

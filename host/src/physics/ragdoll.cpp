@@ -338,7 +338,7 @@ public:
 			}
 			if (t > tEnd + 1.0)
 				break;
-			control(t, t >= tImpact, t - tRecord);
+			control(t, t >= tImpact, t >= tImpact + opt_.reflexDelay, t - tRecord);
 			for (int i = 0; i < 6; ++i)
 				d->xfrc_applied[6 * pushBody + i] = 0.0;
 			if (t >= tImpact && t < tImpact + push.duration)
@@ -494,7 +494,7 @@ private:
 
 	Vec3 ankleOf(int side) const { return toVec(data_->xpos + 3 * body_[model::kLFoot + 4 * side]); }
 
-	void control(double t, bool afterImpact, double clipT)
+	void control(double t, bool afterImpact, bool reflexes, double clipT)
 	{
 		mjData *d = data_.get();
 		const auto &hs = hinges();
@@ -531,8 +531,8 @@ private:
 			const Vec3 e = xcom - c;
 			const double ez = e.x * std::sin(yaw) + e.z * std::cos(yaw);
 			const double ex = e.x * std::cos(yaw) - e.z * std::sin(yaw);
-			const double forward = afterImpact ? std::clamp(-opt_.armGain * ez, -0.6, 1.2) : 0.0;
-			const double raise = afterImpact ? std::clamp(opt_.armGain * std::abs(ex), 0.0, 1.0) : 0.0;
+			const double forward = reflexes ? std::clamp(-opt_.armGain * ez, -0.6, 1.2) : 0.0;
+			const double raise = reflexes ? std::clamp(opt_.armGain * std::abs(ex), 0.0, 1.0) : 0.0;
 			for (size_t i = 0; i < hs.size(); ++i) {
 				if (hs[i].segment >= model::kLThigh)
 					continue;
@@ -562,7 +562,7 @@ private:
 			standOffsetSet_ = true;
 		}
 		if (mode_ == Mode::Balance) {
-			if (afterImpact && opt_.stepping && steps_ < opt_.maxSteps && outside > opt_.stepMargin &&
+			if (reflexes && opt_.stepping && steps_ < opt_.maxSteps && outside > opt_.stepMargin &&
 			    t - lastTouchdown_ > 0.1 && (down[0] || down[1])) {
 				startStep(xcom, c, clipT);
 			} else if (afterImpact && outside > 0.35 && (!opt_.stepping || steps_ >= opt_.maxSteps)) {

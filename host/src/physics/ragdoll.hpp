@@ -20,9 +20,10 @@
 // CoM + v sqrt(l / g), l = the standing pelvis height) goes back over a
 // point 3 cm (for 1.75 m) in front of the ankles; the trunk gives way
 // passively and the arms swing forward, back or sideways against the XcoM's
-// lead (armGain, after the push only) (recover).
+// lead (armGain, from reflexDelay after the push's start on) (recover).
 // When the XcoM leaves the support polygon (convex hull of the soles in
-// contact) by more than stepMargin, one foot steps (the one off the floor,
+// contact) by more than stepMargin, from reflexDelay after the push's
+// start on, one foot steps (the one off the floor,
 // else the one on the side the XcoM heads, a tie broken by the seed; later
 // steps alternate): its ankle follows an arc of swingTime, by leg IK with the
 // pelvis as it is, to where the capture point will be at touchdown
@@ -85,6 +86,7 @@ struct ReactionOptions {
 	double stepLead = 0.15;      // s added to the swing's remaining time when predicting the capture point
 	double stepBeyond = 0.05;    // m past the capture point the swing ankle aims
 	double armGain = 6.0;        // rad of arm swing per metre of XcoM lead (capped)
+	double reflexDelay = 0.2;    // s from the push's start to the arm swing and the first step (reflex latency)
 	double ankleLimit = 0.08;    // rad, largest lean of the legs the balance servo asks for
 	double fallTilt = 0.8;       // rad of trunk tilt that starts a fall
 	double fallHeight = 0.7;     // fraction of the standing pelvis height

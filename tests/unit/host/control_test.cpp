@@ -577,25 +577,30 @@ fake::ScriptOptions tallBody()
 // that every joint is within 5 degrees of the input.
 namespace {
 
-// Chest and pelvis hits of 15, 45 and 110 N s from 8 directions on @lib.
+// Chest and pelvis hits of 15, 45 and 110 N s (on 80 kg; scaled by the
+// mass of @body, so a size is a velocity change) from 8 directions on @lib.
 // Asserts: small gives (a) only (when @checkSmall); after every reaction, 1 s after tracking
 // resumed, every joint is within 5 degrees of the input. Returns how many
 // of the 16 large hits fell (type (c), down, stood up).
-int eightDirections(const MotionLibrary &lib, const char *label, bool checkSmall)
+int eightDirections(const MotionLibrary &lib, const char *label, bool checkSmall,
+		    const fake::ScriptOptions &body = tallBody())
 {
-	fake::ScriptedPerformer perf(fake::Script::kIdle, tallBody());
+	fake::ScriptedPerformer perf(fake::Script::kIdle, body);
 	auto input = [&](double t) { return perf.posture(t); };
 	double worst = 0.0;
 	int counts[3][4] = {};
 	int largeFalls = 0;
-	std::string misses;
+	std::string misses, table;
 	for (int seg : {model::kChest, model::kPelvis})
 		for (int a = 0; a < 360; a += 45)
 			for (int size = 0; size < 3; ++size) {
-				const double J[3] = {15.0, 45.0, 110.0};
+				// Sizes as velocity changes: 15, 45, 110 N s on 80 kg, scaled
+				// by the body's mass.
+				const double m = body.body.mass / 80.0;
+				const double J[3] = {15.0 * m, 45.0 * m, 110.0 * m};
 				const Vec3 dir(std::sin(a * M_PI / 180.0), 0.0, std::cos(a * M_PI / 180.0));
 				ControllerOptions opt;
-				HitRun r = runHit(lib, Impact{1.0, seg, dir, J[size]}, 12.0, input, opt, tallBody());
+				HitRun r = runHit(lib, Impact{1.0, seg, dir, J[size]}, 12.0, input, opt, body);
 				bool a_ = false, b_ = false, c_ = false, stood = false;
 				std::string chosen = "none";
 				for (const auto &s : r.log)
@@ -614,6 +619,9 @@ int eightDirections(const MotionLibrary &lib, const char *label, bool checkSmall
 						backAt = s.t;
 				}
 				counts[size][c_ ? 3 : b_ ? 2 : a_ ? 1 : 0]++;
+				if (size == 0)
+					table += "\n  " + std::string(model::segmentName(seg)) + " " + std::to_string(a) + " deg:";
+				table += std::string(" ") + (c_ ? "c" : b_ ? "b" : a_ ? "a" : "-");
 				const std::string what = std::string(model::segmentName(seg)) + " " + std::to_string(a) +
 							 " deg " + std::to_string(J[size]) + " N s, clip " + chosen;
 				if (size == 0 && checkSmall) {
@@ -640,25 +648,38 @@ int eightDirections(const MotionLibrary &lib, const char *label, bool checkSmall
 				worst = std::max(worst, err);
 				EXPECT_LT(err, 5.0 * M_PI / 180.0) << what;
 			}
-	std::printf("%s, 16 hits per size: 15 N s a %d b %d c %d; 45 N s a %d b %d c %d; 110 N s a %d b %d c %d; "
+	std::printf("%s, 16 hits per size (N s per 80 kg): 15 N s a %d b %d c %d; 45 N s a %d b %d c %d; 110 N s a %d b %d c %d; "
 		    "worst joint error 1 s after tracking resumed %.2f deg\n",
 		    label, counts[0][1], counts[0][2], counts[0][3], counts[1][1], counts[1][2], counts[1][3], counts[2][1],
 		    counts[2][2], counts[2][3], worst * 180.0 / M_PI);
 	std::printf("%s: large hits that did not fall:%s\n", label, misses.empty() ? " none" : misses.c_str());
+	std::printf("%s: type per segment and direction (15, 45, 110 N s):%s\n", label, table.c_str());
 	return largeFalls;
 }
 
 } // namespace
 
-// The whole shipped database (72 clips). Eq. 5 chooses; whether a large hit
-// falls depends on which clip's key is nearest (README: Limits), so the
-// count is recorded, not required.
+// A second body, held out like the first: none of the generator's three
+// (1.60 / 1.75 / 1.88 m) and shorter-legged than the first test body.
+fake::ScriptOptions shortBody()
+{
+	fake::ScriptOptions o;
+	o.body.stature = 1.66;
+	o.body.legScale = 0.97;
+	o.body.mass = 62.0;
+	return o;
+}
+
+// The whole shipped database (72 clips: small, medium and large pushes).
+// Eq. 5 chooses among all of them, and every large hit from every
+// direction falls (type (c)), stands up and tracks again, on two bodies the
+// clips were not generated with; small hits stay type (a).
 TEST(ControlAcceptance, ImpactsFromEightDirections)
 {
 	const MotionLibrary &lib = productLibrary();
 	ASSERT_EQ(lib.reactions.size(), 72u);
-	const int falls = eightDirections(lib, "all 72 clips", true);
-	RecordProperty("large_hits_falling_of_16", falls);
+	EXPECT_EQ(eightDirections(lib, "all 72 clips, 1.82 m body", true), 16);
+	EXPECT_EQ(eightDirections(lib, "all 72 clips, 1.66 m body", true, shortBody()), 16);
 }
 
 // The fall machinery on its own: with only the generated large (fall)

@@ -45,5 +45,5 @@ foreach(e ${edits})
   set(conf "${head}${section}${rest}")
 endforeach()
 file(WRITE ${OUT}.tmp "# Box defaults (doppel-box package): flex3 cameras (stripes), the calibration\n# in /var/lib/doppel, the key in /etc/doppel, the booth bus on can0, SCHED_FIFO 50
-# (the unit allows it). The sync stays 'sim' (free-running\n# cameras) until the sync line is wired: sync.backend = gpiod drives line 0 of\n# gpiochip0 (docs/BOOTH.md, 'Wiring sync and strobe').\n${conf}")
+# (the unit allows it). The sync stays 'sim' (free-running\n# cameras) until the sync line is wired and named: sync.backend = gpiod with\n# sync.chip, sync.sync_line and sync.strobe_line (docs/BOOTH.md, 'Sync and strobe').\n${conf}")
 file(RENAME ${OUT}.tmp ${OUT})

@@ -37,6 +37,10 @@ struct capd_config {
 	char sync_backend[32];
 	char sync_role[16];          /* master | slave */
 	double sync_jitter_us;
+	char sync_chip[64];          /* gpiod: "gpiochip0" or a /dev path */
+	int sync_line;               /* gpiod: sync output (master) or input (slave) line */
+	int sync_strobe_line;        /* gpiod: strobe-enable output line; -1 = none */
+	int sync_strobe_lead_us;     /* strobe on this long before the sync edge */
 	/* [frames] */
 	int frames_deadline_us;
 	int frames_realtime_priority;

@@ -1698,6 +1698,10 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		sc.exposure_us = d->cfg.camera_exposure_us;
 		sc.jitter_ns = d->cfg.sync_jitter_us * 1000.0;
 		sc.seed = (uint64_t)d->cfg.camera_seed;
+		snprintf(sc.chip, sizeof(sc.chip), "%s", d->cfg.sync_chip);
+		sc.sync_line = d->cfg.sync_line;
+		sc.strobe_line = d->cfg.sync_strobe_line;
+		sc.strobe_lead_us = d->cfg.sync_strobe_lead_us;
 		if ((rc = d->syncops->create(&d->sync, &sc, err, sizeof(err)))) {
 			fprintf(stderr, "doppel-capd: sync %s: %s\n", d->syncops->name, err);
 			code = rc == -EINVAL ? 2 : 1;

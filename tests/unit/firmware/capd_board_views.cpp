@@ -1,16 +1,41 @@
-// capd_board_views: renders the calibration tests' synthetic 3-camera booth
-// (board views, tests/unit/calibration-rig/booth_scene.h) as a frame folder
-// and prints its path, for doppel-capd's images backend to play to
-// doppel-calib capture. The folder is the calibration tests' own cached
-// fixture (rendered once per build tree, atomically).
+// capd_board_views OUT: renders the calibration tests' synthetic 3-camera
+// booth (board views, tests/unit/calibration-rig/booth_scene.h; their cached
+// fixture, rendered once per build tree under its lock) and copies into the
+// frame folder OUT the views in which all three cameras see the board, so
+// that doppel-calib capture sees it in every camera whichever frames the
+// daemon's images backend happens to be playing when the snapshots are
+// taken. Prints OUT.
 #include "booth_scene.h"
 
 #include <cstdio>
+#include <filesystem>
+#include <string>
 
-int main()
+namespace fs = std::filesystem;
+
+int main(int argc, char **argv)
 {
 	using namespace doppel::calib::test;
-	const std::string dir = renderBoothScene(makeBoothScene(), fixtureRoot() + "/booth");
-	std::printf("%s\n", dir.c_str());
+	if (argc != 2) {
+		std::fprintf(stderr, "usage: capd_board_views OUT\n");
+		return 2;
+	}
+	const std::string fixture = renderBoothScene(makeBoothScene(), fixtureRoot() + "/booth");
+	const std::string out = argv[1];
+	// Views 0, 2, 4, 12 and 20 of the scene face between the cameras: each
+	// camera sees 9 or more tags in all five (checked with doppel-calib detect).
+	const int views[] = {0, 2, 4, 12, 20};
+	fs::remove_all(out);
+	for (int c = 0; c < 3; ++c) {
+		fs::create_directories(out + "/cam" + std::to_string(c));
+		for (int k = 0; k < 5; ++k) {
+			char from[64], to[64];
+			std::snprintf(from, sizeof from, "/cam%d/%06d.pgm", c, views[k]);
+			std::snprintf(to, sizeof to, "/cam%d/%06d.pgm", c, k);
+			fs::copy_file(fixture + from, out + to, fs::copy_options::overwrite_existing);
+		}
+	}
+	fs::copy_file(fixture + "/board.json", out + "/board.json", fs::copy_options::overwrite_existing);
+	std::printf("%s\n", out.c_str());
 	return 0;
 }

@@ -1040,8 +1040,9 @@ static void mode_calib_capture(const char *calib, const char *capctl, const char
 	if (views_tool) {
 		/* With the board in view: the calibration tests' synthetic booth
 		 * played in a loop by the images backend. */
-		char bdir[480] = "";
-		FILE *pp = popen(views_tool, "r");
+		char bdir[480] = "", vcmd[1024];
+		snprintf(vcmd, sizeof(vcmd), "%s %s/board-views", views_tool, tmp);
+		FILE *pp = popen(vcmd, "r");
 		CHECK(pp && fgets(bdir, sizeof(bdir), pp) && pclose(pp) == 0, "render the synthetic booth");
 		bdir[strcspn(bdir, "\n")] = '\0';
 		snprintf(dir, sizeof(dir), "%s/views2", tmp);

@@ -22,9 +22,11 @@ int main(int argc, char **argv)
 	}
 	const std::string fixture = renderBoothScene(makeBoothScene(), fixtureRoot() + "/booth");
 	const std::string out = argv[1];
-	// Views 0, 2, 4, 12 and 20 of the scene face between the cameras: each
-	// camera sees 9 or more tags in all five (checked with doppel-calib detect).
-	const int views[] = {0, 2, 4, 12, 20};
+	// Views 12 and 20 of the scene face the middle of the rig: every camera
+	// sees all 20 tags in both (checked with doppel-calib detect). Every frame
+	// of the folder is one of them, so the snapshots' timing cannot matter
+	// (a 5-frame loop snapshotted every 5 frames always returned frame 0).
+	const int views[] = {12, 20, 12, 20, 12};
 	fs::remove_all(out);
 	for (int c = 0; c < 3; ++c) {
 		fs::create_directories(out + "/cam" + std::to_string(c));

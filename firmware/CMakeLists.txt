@@ -4,6 +4,12 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 find_package(PNG REQUIRED)
 
+# Atomic output files (temporary beside the target, renamed on success):
+# every file the daemon and the tools write.
+doppel_add_library(fileio
+  SOURCES src/io/atomic_file.c
+  PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+
 doppel_add_library(vision
   SOURCES src/vision/blob.c src/vision/camera.c src/vision/json.c src/vision/calib_json.c
           src/vision/recon.c src/vision/hungarian.c src/vision/track.c src/vision/pipeline.c
@@ -23,7 +29,7 @@ doppel_add_library(sim
 doppel_add_library(hw
   SOURCES src/hal/booth_bus.c src/hal/candump.c src/hal/candump_file.c src/hal/flex3_proto.c src/hal/sync_sched.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS doppel::vision m)
+  LIBS doppel::vision doppel::fileio m)
 
 # Hardware abstraction: ops tables per device kind (cam, sync, bus), the
 # backend registry and the simulated twins. With DOPPEL_HW_BACKENDS (top
@@ -77,7 +83,7 @@ doppel_add_library(capd
   SOURCES src/app/assembler.c src/app/booth.c src/app/config.c src/app/core.c src/app/control.c
           src/app/recording.c src/app/session.c src/app/log.c src/app/daemon.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS doppel::hal doppel::hw doppel::notify doppel::vision doppel::common PkgConfig::INIH PkgConfig::SODIUM
+  LIBS doppel::hal doppel::hw doppel::notify doppel::vision doppel::fileio doppel::common PkgConfig::INIH PkgConfig::SODIUM
        PkgConfig::CJSON)
 target_compile_definitions(doppel_capd PRIVATE _GNU_SOURCE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_executable(doppel-capd apps/doppel_capd.c)
@@ -92,7 +98,7 @@ doppel_warnings(doppel-capctl)
 # Command-line tools (I/O lives here, not in the libraries).
 add_library(doppel_tools_common STATIC tools/image_io.c tools/cli.c tools/jsonl.c tools/out_file.c tools/frame_folder.c)
 target_include_directories(doppel_tools_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-target_link_libraries(doppel_tools_common PUBLIC doppel::vision PNG::PNG m)
+target_link_libraries(doppel_tools_common PUBLIC doppel::vision doppel::fileio PNG::PNG m)
 doppel_warnings(doppel_tools_common)
 
 foreach(tool blobs recon sim-booth)

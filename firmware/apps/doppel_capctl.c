@@ -18,6 +18,7 @@
 
 #include "app/control.h"
 #include "doppel/wire.h"
+#include "cli.h"
 #include "image_io.h"
 
 #define MAX_MSG (DOPPEL_WIRE_HEADER_SIZE + 72 + DOPPEL_WIRE_MAX_CONTROL_BODY)
@@ -178,12 +179,13 @@ int main(int argc, char **argv)
 	uint32_t counter;
 	size_t blen = 0;
 
-	while ((o = getopt_long(argc, argv, "c:k:h", opts, NULL)) != -1) {
+	opterr = 0;
+	while ((o = getopt_long(argc, argv, ":c:k:h", opts, NULL)) != -1) {
 		switch (o) {
 		case 'c': hostport = optarg; break;
 		case 'k': keyfile = optarg; break;
 		case 'h': usage(stdout); return 0;
-		default: usage(stderr); return 2;
+		default: cli_bad_option("doppel-capctl", o, argv[optind - 1]); return 2;
 		}
 	}
 	if (optind >= argc) {

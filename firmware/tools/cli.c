@@ -33,3 +33,8 @@ int cli_double(const char *prog, const char *opt, const char *s, double lo, doub
 	*out = v;
 	return 0;
 }
+
+void cli_bad_option(const char *prog, int c, const char *arg)
+{
+	fprintf(stderr, "%s: %s: %s (see --help)\n", prog, arg, c == ':' ? "needs a value" : "unknown option");
+}

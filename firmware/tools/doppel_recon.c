@@ -102,7 +102,8 @@ int main(int argc, char **argv)
 	long n;
 	int c, status = 0;
 
-	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
 		switch (c) {
 		case 'c': calib_path = optarg; break;
 		case 'm': ms_path = optarg; break;
@@ -121,7 +122,7 @@ int main(int argc, char **argv)
 			usage(stdout);
 			return 0;
 		default:
-			usage(stderr);
+			cli_bad_option(prog, c, argv[optind - 1]);
 			return 2;
 		}
 	}

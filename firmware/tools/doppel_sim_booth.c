@@ -54,7 +54,8 @@ int main(int argc, char **argv)
 	struct out_file truth_file;
 	FILE *truth;
 
-	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
 		switch (c) {
 		case 'o': dir = optarg; break;
 		case 'm': ms_path = optarg; break;
@@ -71,6 +72,7 @@ int main(int argc, char **argv)
 			       "                        [--strays N]  (also writes DIR/empty/: 5 empty frames)\n");
 			return 0;
 		default:
+			cli_bad_option(prog, c, argv[optind - 1]);
 			return 2;
 		}
 	}

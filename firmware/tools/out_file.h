@@ -1,17 +1,16 @@
-/* out_file.h - outputs of the tools written atomically: into a temporary
- * file beside the target, renamed over it only when every write and the
- * close succeeded, so a failing run (bad input, a full disk) never leaves a
- * good file truncated. "-" is standard output; an existing target that is
- * not a regular file (/dev/null, a FIFO) is written in place. */
+/* out_file.h - the tools' outputs, written atomically through
+ * io/atomic_file.h ("-" is standard output), with errors printed as
+ * "prog: path: problem" on stderr. */
 #ifndef DOPPEL_TOOLS_OUT_FILE_H
 #define DOPPEL_TOOLS_OUT_FILE_H
 
 #include <stdio.h>
 
+#include "io/atomic_file.h"
+
 struct out_file {
-	FILE *f;         /* write here */
-	char path[4096]; /* the target */
-	char tmp[4112];  /* the temporary, "" when written in place */
+	FILE *f; /* write here */
+	struct atomic_file a;
 };
 
 /* Opens the output. 0, or -errno with "path: cannot create: reason" printed

@@ -153,6 +153,63 @@ done
 sweep "doppel-calib board --preview too large" "big.png" "$calib" board --rows 24 --cols 24 --tag-size 100 \
 	--preview-px-per-mm 10 --out "$tmp/big"
 
+# ---- doppel-capd ---------------------------------------------------------------
+# Configuration files of each class (--check-config validates and exits), then
+# the files the daemon reads at start (it must refuse them before streaming),
+# then its outputs. The runs that get that far stream 1 frame to a port no one
+# listens on.
+capd=$fw/doppel-capd
+printf '[camera\nfps = 100\n' >"$b/truncated.conf"
+printf '[camera]\nfps = abc\n' >"$b/wrong_type.conf"
+printf '[camera]\nfps = 1e400\n' >"$b/huge_number.conf"
+printf '[camera]\nfps = 100\nfps = 100\n' >"$b/duplicate_key.conf"
+printf '[camera]\nframes_per_second = 100\n' >"$b/unknown_key.conf"
+{ printf '[camera]\nsource = '; head -c 300 /dev/zero | tr '\0' x; echo; } >"$b/overlong_line.conf"
+for f in truncated.conf binary.bin wrong_type.conf huge_number.conf duplicate_key.conf unknown_key.conf \
+	overlong_line.conf overlong.jsonl; do
+	sweep "doppel-capd --config $f" "$f" "$capd" --config "$b/$f" --check-config
+done
+sweep "doppel-capd --config a directory" "dir" "$capd" --config "$b/dir" --check-config
+long=$tmp/$(printf 'a%.0s' {1..200})/$(printf 'b%.0s' {1..200})/$(printf 'c%.0s' {1..200})
+sweep "doppel-capd --config, a 600-character path" "--config" "$capd" --config "$long.conf" --check-config
+run_capd=("$capd" --dest 127.0.0.1:9 --max-frames 1 --log-level error)
+for f in empty.json truncated.json binary.bin deep.json huge_dims_calib.json; do
+	sweep "doppel-capd --calibration $f" "$f" "${run_capd[@]}" --calibration "$b/$f" --out-jsonl "$tmp/keep"
+done
+sweep "doppel-capd --calibration a directory" "dir" "${run_capd[@]}" --calibration "$b/dir"
+for f in empty.json truncated.json binary.bin deep.json; do
+	sweep "doppel-capd vision.markerset $f" "$f" "${run_capd[@]}" --set "vision.markerset=$b/$f"
+done
+for f in empty.json binary.bin truncated.json; do
+	sweep "doppel-capd --replay $f" "$f" "$capd" --replay "$b/$f" --dest 127.0.0.1:9 --max-frames 1
+done
+sweep "doppel-capd --replay a directory" "dir" "$capd" --replay "$b/dir" --dest 127.0.0.1:9 --max-frames 1
+sweep "doppel-capd --frames a missing folder" "nope" "${run_capd[@]}" --camera images --frames "$b/nope"
+sweep "doppel-capd --record to a directory" "dir" "${run_capd[@]}" --record "$b/dir"
+sweep "doppel-capd --out-jsonl in a missing folder" "nope" "${run_capd[@]}" --out-jsonl "$b/nope/m.jsonl"
+sweep "doppel-capd --out-jsonl to a full disk" "/dev/full" "${run_capd[@]}" --out-jsonl /dev/full
+sweep "doppel-capd --write-calibration, a 600-character path" "--write-calibration" "${run_capd[@]}" \
+	--write-calibration "$long.json"
+sweep "doppel-capd --control with a missing key" "nope.key" "${run_capd[@]}" --control 127.0.0.1:0 \
+	--key "$b/nope.key"
+sweep "doppel-capd --fps 1e400" "camera.fps" "$capd" --fps 1e400 --check-config
+sweep "doppel-capd --dest port 99999" "99999" "$capd" --dest 127.0.0.1:99999 --max-frames 1
+sweep "doppel-capd an unknown option" "--bogus" "$capd" --bogus
+sweep "doppel-capctl --key binary" "binary.bin" "$fw/doppel-capctl" --key "$b/binary.bin" status
+sweep "doppel-capctl --key a directory" "dir" "$fw/doppel-capctl" --key "$b/dir" status
+sweep "doppel-capctl an unknown command" "dance" "$fw/doppel-capctl" dance
+[[ -c /dev/full ]] || { echo "FAIL /dev/full is no longer a device (a program renamed over it)"; fail=1; }
+
+# ---- doppel-render --------------------------------------------------------------
+for f in empty.json truncated.json binary.bin huge_number.jsonl nan.jsonl wrong_type.jsonl deep.json overlong.jsonl; do
+	sweep "doppel-render --postures $f" "$f" "$host/doppel-render" --postures "$b/$f" --out "$tmp/keep"
+done
+sweep "doppel-render --postures a directory" "dir" "$host/doppel-render" --postures "$b/dir" --out "$tmp/keep"
+sweep "doppel-render --out in a missing folder" "nope" "$host/doppel-render" --postures "$g/s.jsonl" \
+	--out "$b/nope/shot.png"
+sweep "doppel-render --width 100000" "--width" "$host/doppel-render" --postures "$g/s.jsonl" --out "$tmp/keep" \
+	--width 100000
+
 if [[ $(cat "$tmp/keep") != keep ]]; then
 	echo "FAIL an existing output was changed by a failing run"
 	fail=1

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define F(field) offsetof(struct capd_config, field), sizeof(((struct capd_config *)0)->field)
 
@@ -218,16 +219,39 @@ struct load_ctx {
 	FILE *f;
 	int line;     /* lines read so far */
 	int err_line; /* line of the first key error, 0 if none */
+	int bad_line; /* line that is not text or too long, 0 if none */
 };
 
-/* inih's line reader, counting lines so a key error knows its line. */
+/* inih's line reader, counting lines so a key error knows its line, and
+ * refusing what is not a text line: a control byte (a binary file) or a
+ * line longer than inih's buffer (which would split it silently). */
 static char *read_line(char *str, int num, void *stream)
 {
 	struct load_ctx *ctx = stream;
-	char *r = fgets(str, num, ctx->f);
-	if (r)
-		ctx->line++;
-	return r;
+	int n = 0, c = EOF;
+
+	if (ctx->bad_line)
+		return NULL;
+	while (n < num - 1 && (c = getc(ctx->f)) != EOF) {
+		if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7f) {
+			ctx->bad_line = ctx->line + 1;
+			snprintf(ctx->msg, sizeof(ctx->msg), "byte 0x%02x is not text (a binary file?)", c);
+			return NULL;
+		}
+		str[n++] = (char)c;
+		if (c == '\n')
+			break;
+	}
+	if (n == 0)
+		return NULL;
+	if (c != '\n' && c != EOF && n == num - 1) {
+		ctx->bad_line = ctx->line + 1;
+		snprintf(ctx->msg, sizeof(ctx->msg), "longer than %d characters", num - 2);
+		return NULL;
+	}
+	str[n] = '\0';
+	ctx->line++;
+	return str;
 }
 
 static int on_key(void *user, const char *section, const char *name, const char *value)
@@ -281,8 +305,18 @@ int config_load(struct capd_config *c, const char *path, char *err, size_t errle
 		return rc == -ENOENT ? -ENOENT : rc;
 	}
 	ctx->f = f;
+	struct stat st;
+	if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+		snprintf(err, errlen, "%s: is a directory, not a configuration file", path);
+		fclose(f);
+		free(ctx);
+		return -EISDIR;
+	}
 	line = ini_parse_stream(read_line, ctx, on_key, ctx);
-	if (!line && ferror(f)) {
+	if (ctx->bad_line) {
+		snprintf(err, errlen, "%s:%d: %s", path, ctx->bad_line, ctx->msg);
+		rc = -EINVAL;
+	} else if (!line && ferror(f)) {
 		snprintf(err, errlen, "%s: read error", path);
 		rc = -EIO;
 	} else if (line > 0) {

@@ -17,7 +17,7 @@ extern "C" {
 #endif
 
 #define CONFIG_STR_MAX 256
-#define CONFIG_ERR_MAX 512
+#define CONFIG_ERR_MAX 4608 /* = LOG_MSG_MAX: a path and a sentence */
 
 struct capd_config {
 	/* [camera] */

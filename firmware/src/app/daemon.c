@@ -37,6 +37,8 @@
 #include "hal/cam_sim.h"
 #include "hal/linux/notify.h"
 #include "hal/registry.h"
+#include "io/atomic_file.h"
+#include "cli.h"
 #include "sim/performer.h"
 #include "vision/calib_json.h"
 #include "vision/markerset.h"
@@ -70,7 +72,7 @@ struct daemon {
 	int replay, realtime, latency_report;
 	double seconds;
 	char write_calib[CONFIG_STR_MAX], dump_path[CONFIG_STR_MAX], jsonl_path[CONFIG_STR_MAX];
-	char jsonl_tmp[CONFIG_STR_MAX + 32];
+	struct atomic_file jsonl_out, dump_out;
 	FILE *jsonl;
 	/* devices */
 	const struct cam_ops *camops;
@@ -176,6 +178,19 @@ static int add_override(struct daemon *d, const char *key, const char *val)
 	return 0;
 }
 
+/* Copies a path option; a path that does not fit is refused, never cut. */
+static int set_path(char *dst, size_t size, const char *option, const char *path)
+{
+	size_t n = strlen(path);
+	if (!n || n >= size) {
+		fprintf(stderr, "doppel-capd: %s: '%.40s%s' is not a path of 1..%zu characters\n", option, path,
+			n > 40 ? "..." : "", size - 1);
+		return -1;
+	}
+	memcpy(dst, path, n + 1);
+	return 0;
+}
+
 enum {
 	OPT_CHECK = 256, OPT_PRINT, OPT_LIST, OPT_CAMERA, OPT_SCRIPT, OPT_FRAMES, OPT_REPLAY, OPT_REALTIME,
 	OPT_DEST, OPT_FPS, OPT_CALIB, OPT_WRITE_CALIB, OPT_RECORD, OPT_CONTROL, OPT_KEY, OPT_SECONDS,
@@ -216,10 +231,11 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 	char *end;
 
 	optind = 1;
-	while ((o = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
+	opterr = 0;
+	while ((o = getopt_long(argc, argv, ":c:h", opts, NULL)) != -1) {
 		switch (o) {
 		case 'c':
-			snprintf(d->cfg_path, sizeof(d->cfg_path), "%s", optarg);
+			rc |= set_path(d->cfg_path, sizeof(d->cfg_path), "--config", optarg);
 			d->cfg_explicit = 1;
 			break;
 		case OPT_CHECK: *check_only = 1; break;
@@ -245,7 +261,9 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 		case OPT_DEST: rc |= add_override(d, "network.dest", optarg); break;
 		case OPT_FPS: rc |= add_override(d, "camera.fps", optarg); break;
 		case OPT_CALIB: rc |= add_override(d, "vision.calibration", optarg); break;
-		case OPT_WRITE_CALIB: snprintf(d->write_calib, sizeof(d->write_calib), "%s", optarg); break;
+		case OPT_WRITE_CALIB:
+			rc |= set_path(d->write_calib, sizeof(d->write_calib), "--write-calibration", optarg);
+			break;
 		case OPT_RECORD: rc |= add_override(d, "record.file", optarg); break;
 		case OPT_CONTROL: rc |= add_override(d, "control.listen", optarg); break;
 		case OPT_KEY: rc |= add_override(d, "control.key_file", optarg); break;
@@ -265,8 +283,8 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 			d->max_frames = v;
 			break;
 		}
-		case OPT_JSONL: snprintf(d->jsonl_path, sizeof(d->jsonl_path), "%s", optarg); break;
-		case OPT_DUMP: snprintf(d->dump_path, sizeof(d->dump_path), "%s", optarg); break;
+		case OPT_JSONL: rc |= set_path(d->jsonl_path, sizeof(d->jsonl_path), "--out-jsonl", optarg); break;
+		case OPT_DUMP: rc |= set_path(d->dump_path, sizeof(d->dump_path), "--dump-frames", optarg); break;
 		case OPT_LATENCY: d->latency_report = 1; break;
 		case OPT_SET: {
 			char *eq = strchr(optarg, '=');
@@ -281,7 +299,7 @@ static int parse_options(struct daemon *d, int argc, char **argv, int *check_onl
 		}
 		case OPT_LOG: rc |= add_override(d, "log.level", optarg); break;
 		case 'h': usage(stdout); return 1;
-		default: fprintf(stderr, "doppel-capd: see --help\n"); return -1;
+		default: cli_bad_option("doppel-capd", o, argv[optind - 1]); return -1;
 		}
 		if (rc)
 			return -1;
@@ -506,6 +524,25 @@ static void send_msg(struct daemon *d, const struct sockaddr_in *to, const uint8
 
 /* One marker frame as a marker JSONL line (DESIGN.md): labels by name from
  * the marker set, positions as the wire carries them. */
+/* Commits an output of a clean run (code 0), else removes it with a word
+ * on stderr. 0, or -1 when the commit failed. */
+static int finish_output(struct atomic_file *a, int code, const char *option)
+{
+	char err[LOG_MSG_MAX];
+
+	if (code) {
+		if (a->tmp)
+			fprintf(stderr, "doppel-capd: %s: %s: not written (the run failed)\n", option, a->path);
+		atomic_file_abort(a);
+		return 0;
+	}
+	if (atomic_file_commit(a, err, sizeof(err))) {
+		fprintf(stderr, "doppel-capd: %s: %s\n", option, err);
+		return -1;
+	}
+	return 0;
+}
+
 static void write_jsonl(struct daemon *d, const struct doppel_marker_frame *mf)
 {
 	FILE *f = d->jsonl;
@@ -737,7 +774,7 @@ static int stop_recording(struct daemon *d, char *err, size_t errlen)
 	}
 	rc = d->sess.rec_error;
 	if (rc) {
-		char e2[256];
+		char e2[LOG_MSG_MAX];
 		rec_writer_close(d->sess.rec, e2, sizeof(e2));
 		snprintf(err, errlen, "%s: write error during the recording (%s); file removed", d->rec_path,
 			 strerror(-rc));
@@ -921,7 +958,7 @@ static void handle_request(struct daemon *d, struct client *cl, const uint8_t *b
 {
 	struct doppel_control msg;
 	struct control_args args;
-	char reason[256] = "", *body;
+	char reason[LOG_MSG_MAX] = "", *body;
 	uint64_t t = now_ns();
 	int st, rc;
 	uint32_t sup;
@@ -1284,7 +1321,7 @@ static void bus_tick(struct daemon *d)
 {
 	struct core_status cs;
 	struct bus_frame f;
-	char err[160];
+	char err[LOG_MSG_MAX];
 	uint64_t t = now_ns(), x;
 	if (read(d->busfd, &x, sizeof(x)) <= 0)
 		return;
@@ -1338,7 +1375,7 @@ static void bus_receive(struct daemon *d)
 {
 	struct bus_frame f;
 	struct booth_command c;
-	char err[160];
+	char err[LOG_MSG_MAX];
 	uint32_t sup;
 	int rc;
 	while ((rc = d->bus->ops->receive(d->bus, &f, 0)) == 1) {
@@ -1511,7 +1548,7 @@ static int live_loop(struct daemon *d)
 			if (i_cl[k] >= 0 && d->clients[k].fd >= 0 && (pfd[i_cl[k]].revents & (POLLIN | POLLHUP | POLLERR)))
 				client_read(d, &d->clients[k]);
 		if (d->sess.rec_error && d->sess.rec) {
-			char err[256];
+			char err[LOG_MSG_MAX];
 			stop_recording(d, err, sizeof(err));
 			log_at(LOG_ERROR, "record", "%s", err);
 		}
@@ -1576,7 +1613,7 @@ bad:
 static int replay_loop(struct daemon *d)
 {
 	struct rec_record r;
-	char err[512];
+	char err[LOG_MSG_MAX];
 	uint64_t t0_rec = 0, t0 = now_ns();
 	int rc, first = 1;
 
@@ -1736,15 +1773,18 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		goto out;
 	}
 	if (d->jsonl_path[0]) {
-		snprintf(d->jsonl_tmp, sizeof(d->jsonl_tmp), "%s.tmp%ld", d->jsonl_path, (long)getpid());
-		if (!(d->jsonl = fopen(d->jsonl_tmp, "w"))) {
-			fprintf(stderr, "doppel-capd: --out-jsonl: %s: %s\n", d->jsonl_tmp, strerror(errno));
+		if (atomic_file_open(&d->jsonl_out, d->jsonl_path, ATOMIC_FILE_STDOUT, err, sizeof(err))) {
+			fprintf(stderr, "doppel-capd: --out-jsonl: %s\n", err);
 			goto out;
 		}
+		d->jsonl = d->jsonl_out.f;
 	}
-	if (d->dump_path[0] && !(d->dump = fopen(d->dump_path, "w"))) {
-		fprintf(stderr, "doppel-capd: --dump-frames: %s: %s\n", d->dump_path, strerror(errno));
-		goto out;
+	if (d->dump_path[0]) {
+		if (atomic_file_open(&d->dump_out, d->dump_path, ATOMIC_FILE_STDOUT, err, sizeof(err))) {
+			fprintf(stderr, "doppel-capd: --dump-frames: %s\n", err);
+			goto out;
+		}
+		d->dump = d->dump_out.f;
 	}
 	d->sigfd = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
 	d->statusfd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
@@ -1824,19 +1864,12 @@ out:
 		report->sync_p99_us = lat_pct(&d->lat_sync, 0.99);
 		report->sync_max_us = d->lat_sync.max_us;
 	}
-	if (d->jsonl) {
-		int bad = ferror(d->jsonl);
-		bad |= fclose(d->jsonl) != 0;
-		if (bad || rename(d->jsonl_tmp, d->jsonl_path)) {
-			fprintf(stderr, "doppel-capd: --out-jsonl: %s: %s\n", d->jsonl_path, bad ? "write error" : strerror(errno));
-			remove(d->jsonl_tmp);
-			code = 1;
-		}
-	}
-	if (d->dump && fclose(d->dump)) {
-		fprintf(stderr, "doppel-capd: --dump-frames: %s: write error\n", d->dump_path);
+	/* A failed run leaves the previous outputs as they were. */
+	if (d->jsonl && finish_output(&d->jsonl_out, code, "--out-jsonl"))
 		code = 1;
-	}
+	if (d->dump && finish_output(&d->dump_out, code, "--dump-frames"))
+		code = 1;
+	d->jsonl = d->dump = NULL;
 	for (int k = 0; k < MAX_CLIENTS; k++)
 		if (d->clients[k].fd >= 0)
 			client_close(&d->clients[k]);

@@ -19,7 +19,7 @@ int log_level_parse(const char *name)
 
 void log_emit(int level, const char *module, const char *fmt, ...)
 {
-	char line[1024];
+	char line[LOG_MSG_MAX + 64];
 	va_list ap;
 	int n = snprintf(line, sizeof(line), "doppel-capd: %s: %s: ", names[level < 0 ? 0 : level > 3 ? 3 : level],
 			 module);

@@ -10,6 +10,9 @@
 extern "C" {
 #endif
 
+/* Room for a message: a path (PATH_MAX) and a sentence. */
+#define LOG_MSG_MAX 4608
+
 enum log_level { LOG_ERROR = 0, LOG_WARN = 1, LOG_INFO = 2, LOG_DEBUG = 3 };
 
 extern int log_threshold; /* messages with level > this are dropped */

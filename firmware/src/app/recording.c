@@ -5,9 +5,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "doppel/wire.h"
+#include "io/atomic_file.h"
 
 static const uint8_t rec_magic[8] = { 'D', 'P', 'P', 'L', 'R', 'E', 'C', 0 };
 
@@ -29,8 +31,9 @@ static uint64_t get64(const uint8_t *p) { return (uint64_t)get32(p) | (uint64_t)
 /* ---- writer ---------------------------------------------------------- */
 
 struct rec_writer {
+	struct atomic_file out;
 	FILE *f;
-	char *path, *tmp;
+	char *path;
 	int err;     /* first write error (-errno) */
 	uint8_t *buf;
 	size_t cap;
@@ -69,7 +72,7 @@ int rec_writer_create(struct rec_writer **out, const char *path, const char *met
 {
 	struct rec_writer *w = calloc(1, sizeof(*w));
 	uint8_t h[HDR] = { 0 };
-	size_t mlen = strlen(metadata), plen = strlen(path);
+	size_t mlen = strlen(metadata);
 	int rc;
 
 	if (!w)
@@ -80,19 +83,14 @@ int rec_writer_create(struct rec_writer **out, const char *path, const char *met
 		free(w);
 		return -EINVAL;
 	}
-	w->path = strdup(path);
-	w->tmp = malloc(plen + 24);
-	if (!w->path || !w->tmp || wbuf(w, 1 << 16)) {
+	if (!(w->path = strdup(path)) || wbuf(w, 1 << 16)) {
 		rc = -ENOMEM;
+		snprintf(err, errlen, "%s: cannot create (%s)", path, strerror(-rc));
 		goto err_free;
 	}
-	snprintf(w->tmp, plen + 24, "%s.tmp%ld", path, (long)getpid());
-	w->f = fopen(w->tmp, "wb");
-	if (!w->f) {
-		rc = -errno;
-		snprintf(err, errlen, "%s: cannot create (%s)", w->tmp, strerror(errno));
+	if ((rc = atomic_file_open(&w->out, path, ATOMIC_FILE_FSYNC, err, errlen)))
 		goto err_free;
-	}
+	w->f = w->out.f;
 	setvbuf(w->f, NULL, _IOFBF, 1 << 20);
 	memcpy(h, rec_magic, 8);
 	put16(h + 8, REC_MAJOR);
@@ -105,7 +103,6 @@ int rec_writer_create(struct rec_writer **out, const char *path, const char *met
 	return 0;
 err_free:
 	free(w->path);
-	free(w->tmp);
 	free(w->buf);
 	free(w);
 	return rc;
@@ -199,18 +196,14 @@ int rec_write_can(struct rec_writer *w, uint64_t t_ns, const struct bus_frame *f
 int rec_writer_close(struct rec_writer *w, char *err, size_t errlen)
 {
 	int rc = w->err;
-	if (fflush(w->f) != 0 && !rc)
-		rc = -errno;
-	if (fclose(w->f) != 0 && !rc)
-		rc = -errno;
-	if (!rc && rename(w->tmp, w->path) != 0)
-		rc = -errno;
-	if (rc) {
+
+	if (rc)
+		atomic_file_abort(&w->out);
+	else
+		rc = atomic_file_commit(&w->out, err, errlen);
+	if (rc)
 		snprintf(err, errlen, "%s: recording not written (%s)", w->path, strerror(-rc));
-		remove(w->tmp);
-	}
 	free(w->path);
-	free(w->tmp);
 	free(w->buf);
 	free(w);
 	return rc;
@@ -250,6 +243,12 @@ int rec_reader_open(struct rec_reader **out, const char *path, char *err, size_t
 		rc = -errno;
 		snprintf(err, errlen, "%s: %s", path, strerror(errno));
 		goto err_free;
+	}
+	struct stat st;
+	if (fstat(fileno(r->f), &st) == 0 && S_ISDIR(st.st_mode)) {
+		snprintf(err, errlen, "%s: is a directory, not a recording", path);
+		rc = -EISDIR;
+		goto err_close;
 	}
 	if (fread(h, 1, HDR, r->f) != HDR) {
 		snprintf(err, errlen, "%s: shorter than the %d-byte recording header", path, HDR);

@@ -2,6 +2,7 @@
  * of candump.h). */
 #define _POSIX_C_SOURCE 200809L
 #include "hal/candump.h"
+#include "io/atomic_file.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -16,9 +17,8 @@ struct candump_reader {
 };
 
 struct candump_writer {
+	struct atomic_file out;
 	FILE *f;
-	char *path;
-	char *tmp;
 };
 
 int candump_reader_open(struct candump_reader **out, const char *path, char *err, size_t errlen)
@@ -106,41 +106,17 @@ void candump_reader_close(struct candump_reader *r)
 int candump_writer_open(struct candump_writer **out, const char *path, char *err, size_t errlen)
 {
 	struct candump_writer *w = calloc(1, sizeof(*w));
-	size_t len = strlen(path);
-	int fd, rc;
+	int rc;
 
 	if (!w)
 		return -ENOMEM;
-	w->path = strdup(path);
-	w->tmp = malloc(len + 16);
-	if (!w->path || !w->tmp) {
-		rc = -ENOMEM;
-		goto err_free;
+	if ((rc = atomic_file_open(&w->out, path, ATOMIC_FILE_FSYNC, err, errlen))) {
+		free(w);
+		return rc;
 	}
-	snprintf(w->tmp, len + 16, "%s.tmp-XXXXXX", path);
-	fd = mkstemp(w->tmp);
-	if (fd < 0) {
-		rc = -errno;
-		if (err && errlen)
-			snprintf(err, errlen, "%s: cannot create a temporary file beside it: %s",
-				 path, strerror(-rc));
-		goto err_free;
-	}
-	w->f = fdopen(fd, "w");
-	if (!w->f) {
-		rc = -errno;
-		close(fd);
-		unlink(w->tmp);
-		goto err_free;
-	}
+	w->f = w->out.f;
 	*out = w;
 	return 0;
-
-err_free:
-	free(w->tmp);
-	free(w->path);
-	free(w);
-	return rc;
 }
 
 int candump_writer_write(struct candump_writer *w, const struct candump_record *r)
@@ -157,21 +133,11 @@ int candump_writer_write(struct candump_writer *w, const struct candump_record *
 
 int candump_writer_close(struct candump_writer *w, char *err, size_t errlen)
 {
-	int rc = 0;
+	char why[4608];
+	int rc = atomic_file_commit(&w->out, why, sizeof(why));
 
-	if (fflush(w->f) != 0 || ferror(w->f) || fsync(fileno(w->f)) != 0)
-		rc = -(errno ? errno : EIO);
-	if (fclose(w->f) != 0 && !rc)
-		rc = -(errno ? errno : EIO);
-	if (!rc && rename(w->tmp, w->path) != 0)
-		rc = -errno;
-	if (rc) {
-		if (err && errlen)
-			snprintf(err, errlen, "%s: write failed: %s", w->path, strerror(-rc));
-		unlink(w->tmp);
-	}
-	free(w->tmp);
-	free(w->path);
+	if (rc && err && errlen)
+		snprintf(err, errlen, "%s", why);
 	free(w);
 	return rc;
 }
@@ -180,9 +146,6 @@ void candump_writer_abort(struct candump_writer *w)
 {
 	if (!w)
 		return;
-	fclose(w->f);
-	unlink(w->tmp);
-	free(w->tmp);
-	free(w->path);
+	atomic_file_abort(&w->out);
 	free(w);
 }

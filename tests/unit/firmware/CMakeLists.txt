@@ -20,6 +20,12 @@ doppel_add_gtest(firmware_camera_test
 target_include_directories(firmware_camera_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
 
+doppel_add_gtest(firmware_atomic_file_test
+  SOURCES test_atomic_file.cpp
+  LIBS doppel::fileio
+  LABELS firmware
+  SANITIZED)
+
 doppel_add_gtest(firmware_json_test
   SOURCES test_json.cpp
   LIBS doppel::vision

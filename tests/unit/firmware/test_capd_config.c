@@ -61,6 +61,11 @@ int main(void)
 		{ "not INI", "[camera\nfps = 100\n", { ":1:", "INI", "" } },
 		{ "double out of range", "[sync]\njitter_us = -1\n", { ":2:", "sync.jitter_us", "0..1000" } },
 		{ "string too long", "[camera]\nscript = aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa\n", { ":2:", "camera.script", "one of" } },
+		{ "control byte (a binary file)", "[camera]\nfps = 1\00100\n", { ":2:", "0x01", "not text" } },
+		{ "a line inih would split", "[camera]\nsource = "
+		  "xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx"
+		  "xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx\n",
+		  { ":2:", "longer than", "characters" } },
 	};
 	for (size_t i = 0; i < sizeof(bad) / sizeof(bad[0]); i++) {
 		const char *path = write_tmp("bad.conf", bad[i].text);

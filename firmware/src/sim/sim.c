@@ -189,14 +189,10 @@ static inline uint8_t to_dn(float v)
 	return (uint8_t)(v + 0.5f);
 }
 
-int sim_render(struct sim_renderer *r, const struct sim_disc *d, size_t n,
-	       uint8_t *img, size_t stride)
+/* Adds each disc's light to the accumulator over its bounding box. */
+static void accumulate_discs(struct sim_renderer *r, const struct sim_disc *d, size_t n)
 {
 	const int w = r->width;
-	const float bg = (float)r->p.background;
-
-	if (stride < (size_t)w)
-		return -EINVAL;
 	for (size_t k = 0; k < n; k++) {
 		int box[4];
 		if (!disc_box(r, &d[k], box))
@@ -206,6 +202,31 @@ int sim_render(struct sim_renderer *r, const struct sim_disc *d, size_t n,
 				r->acc[(size_t)y * w + x] +=
 					(float)(d[k].peak * coverage(r->profile, &d[k], &r->p, x, y));
 	}
+}
+
+/* Clears only what the discs touched, for the next frame. */
+static void clear_discs(struct sim_renderer *r, const struct sim_disc *d, size_t n)
+{
+	const int w = r->width;
+	for (size_t k = 0; k < n; k++) {
+		int box[4];
+		if (!disc_box(r, &d[k], box))
+			continue;
+		for (int y = box[1]; y <= box[3]; y++)
+			memset(r->acc + (size_t)y * w + box[0], 0,
+			       sizeof(float) * (size_t)(box[2] - box[0] + 1));
+	}
+}
+
+int sim_render(struct sim_renderer *r, const struct sim_disc *d, size_t n,
+	       uint8_t *img, size_t stride)
+{
+	const int w = r->width;
+	const float bg = (float)r->p.background;
+
+	if (stride < (size_t)w)
+		return -EINVAL;
+	accumulate_discs(r, d, n);
 	for (int y = 0; y < r->height; y++) {
 		uint8_t *row = img + (size_t)y * stride;
 		const float *a = r->acc + (size_t)y * w;
@@ -218,15 +239,7 @@ int sim_render(struct sim_renderer *r, const struct sim_disc *d, size_t n,
 				row[x] = to_dn(bg + a[x]);
 		}
 	}
-	/* Clear only what the discs touched, for the next frame. */
-	for (size_t k = 0; k < n; k++) {
-		int box[4];
-		if (!disc_box(r, &d[k], box))
-			continue;
-		for (int y = box[1]; y <= box[3]; y++)
-			memset(r->acc + (size_t)y * w + box[0], 0,
-			       sizeof(float) * (size_t)(box[2] - box[0] + 1));
-	}
+	clear_discs(r, d, n);
 	return 0;
 }
 
@@ -239,15 +252,7 @@ int sim_render_over(struct sim_renderer *r, const struct sim_disc *d, size_t n, 
 		return -EINVAL;
 	for (int y = 0; y < r->height; y++)
 		memcpy(img + (size_t)y * stride, base + (size_t)y * w, (size_t)w);
-	for (size_t k = 0; k < n; k++) {
-		int box[4];
-		if (!disc_box(r, &d[k], box))
-			continue;
-		for (int y = box[1]; y <= box[3]; y++)
-			for (int x = box[0]; x <= box[2]; x++)
-				r->acc[(size_t)y * w + x] +=
-					(float)(d[k].peak * coverage(r->profile, &d[k], &r->p, x, y));
-	}
+	accumulate_discs(r, d, n);
 	/* Overlapping boxes write the same value twice: it comes from base and
 	 * acc, never from img. */
 	for (size_t k = 0; k < n; k++) {
@@ -259,14 +264,7 @@ int sim_render_over(struct sim_renderer *r, const struct sim_disc *d, size_t n, 
 				img[(size_t)y * stride + x] =
 					to_dn((float)base[(size_t)y * w + x] + r->acc[(size_t)y * w + x]);
 	}
-	for (size_t k = 0; k < n; k++) {
-		int box[4];
-		if (!disc_box(r, &d[k], box))
-			continue;
-		for (int y = box[1]; y <= box[3]; y++)
-			memset(r->acc + (size_t)y * w + box[0], 0,
-			       sizeof(float) * (size_t)(box[2] - box[0] + 1));
-	}
+	clear_discs(r, d, n);
 	return 0;
 }
 

@@ -147,3 +147,12 @@ doppel_add_fuzzer(firmware_candump
   SOURCES fuzz/fuzz_candump.c
   LIBS doppel::hw
   CORPUS ${PROJECT_SOURCE_DIR}/tests/fixtures/firmware/fuzz/candump)
+# doppel-capd's own parsers (issue 14): the configuration file (INI) and the
+# sim's fault list, recordings (--replay), and the control channel (what
+# anyone on the booth network can send). Seeds under tests/fuzz-corpus/.
+foreach(f config recording control)
+  doppel_add_fuzzer(fuzz_capd_${f}
+    SOURCES fuzz/fuzz_capd_${f}.c
+    LIBS doppel::capd
+    CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz-corpus/capd_${f})
+endforeach()

@@ -70,6 +70,14 @@ doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS dopp
 if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
+# Posture JSONL (doppel-eval's input) and joint maps (--jointmap), issue 14.
+doppel_add_fuzzer(fuzz_posture_jsonl SOURCES fuzz/fuzz_posture_jsonl.cpp LIBS doppel::io
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz-corpus/posture_jsonl)
+doppel_add_fuzzer(fuzz_joint_map SOURCES fuzz/fuzz_joint_map.cpp LIBS doppel::io
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz-corpus/joint_map)
+if(TARGET fuzz_joint_map)
+  target_compile_definitions(fuzz_joint_map PRIVATE DOPPEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 
 # control: the avatar control framework (tracking controllers, coordinator,
 # reactions, opponent); pure, no I/O.

@@ -23,3 +23,25 @@ if(DOPPEL_FUZZ)
   add_dependencies(doppel_sanitized_tests doppel-solve doppel-fake doppel-eval doppel-body-shape
     doppel-recon doppel-blobs doppel-sim-booth doppel-calib)
 endif()
+# Fault tests (issue 14): doppel-capd (sim) -> doppel-solve --listen on
+# loopback, with loss/duplication/reordering (doppel-lossy-proxy), SIGKILL
+# restarts, a camera out, full and read-only disks, a control-channel flood.
+add_executable(doppel-lossy-proxy lossy_proxy.c)
+target_link_libraries(doppel-lossy-proxy PRIVATE doppel::common)
+doppel_warnings(doppel-lossy-proxy)
+add_executable(e2e_fault_test fault_test.c)
+target_link_libraries(e2e_fault_test PRIVATE doppel::capd m)
+doppel_warnings(e2e_fault_test)
+add_dependencies(e2e_fault_test doppel-capd doppel-solve doppel-lossy-proxy)
+foreach(mode lossy restart camera disk flood)
+  add_test(NAME e2e_fault_${mode}
+    COMMAND e2e_fault_test ${mode} $<TARGET_FILE:doppel-capd> $<TARGET_FILE:doppel-solve>
+            $<TARGET_FILE:doppel-lossy-proxy>
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(e2e_fault_${mode} PROPERTIES LABELS "e2e;fault" TIMEOUT 60 RUN_SERIAL ON
+    SKIP_RETURN_CODE 77)
+  if(DOPPEL_SANITIZE OR DOPPEL_FUZZ)
+    # The sanitized daemon is ~3x slower: the sim runs at 50 Hz there.
+    set_tests_properties(e2e_fault_${mode} PROPERTIES ENVIRONMENT DOPPEL_CAPD_TEST_FPS=50)
+  endif()
+endforeach()

@@ -904,8 +904,16 @@ static int upload_calibration(struct daemon *d, const uint8_t *body, uint32_t le
 	}
 	rc = session_param(&d->sess, now_ns(), REC_PARAM_CALIBRATION, 0, exact, err, errlen);
 	if (!rc && (rc = calib_json_save(d->cfg.vision_calibration, &cal))) {
-		snprintf(err, errlen, "%.120s: cannot write (%s); the upload is live but not saved", d->cfg.vision_calibration,
-			 strerror(-rc));
+		/* Not kept, so not used either: back to the calibration on disk,
+		 * which the failed (atomic) save left as it was. */
+		char *old = calib_text(&d->cal), e2[256];
+		if (!old || session_param(&d->sess, now_ns(), REC_PARAM_CALIBRATION, 0, old, e2, sizeof(e2)))
+			snprintf(err, errlen, "%.120s: cannot write (%s), and the old calibration could not be restored",
+				 d->cfg.vision_calibration, strerror(-rc));
+		else
+			snprintf(err, errlen, "%.120s: cannot write (%s); upload refused, the old calibration stays in use",
+				 d->cfg.vision_calibration, strerror(-rc));
+		free(old);
 	}
 	if (!rc) {
 		d->cal = cal;

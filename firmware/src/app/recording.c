@@ -59,8 +59,9 @@ static int emit(struct rec_writer *w, enum rec_type type, uint64_t t_ns, size_t 
 	put32(h + 4, (uint32_t)len);
 	put64(h + 8, t_ns);
 	put32(h + 16, doppel_crc32c(0, h, RHDR + len));
+	errno = 0;
 	if (fwrite(h, 1, RHDR + len, w->f) != RHDR + len)
-		w->err = -EIO;
+		w->err = errno ? -errno : -EIO; /* ENOSPC, EROFS, ...: the cause, for the log */
 	return w->err;
 }
 
@@ -99,8 +100,16 @@ int rec_writer_create(struct rec_writer **out, const char *path, const char *met
 	put16(h + 10, REC_MINOR);
 	put32(h + 12, (uint32_t)mlen);
 	put32(h + 16, doppel_crc32c(0, metadata, mlen));
-	if (fwrite(h, 1, HDR, w->f) != HDR || fwrite(metadata, 1, mlen, w->f) != mlen)
-		w->err = -EIO;
+	/* Written through at once: a full or failing disk is refused here, with
+	 * its cause, rather than later in the middle of the take. */
+	errno = 0;
+	if (fwrite(h, 1, HDR, w->f) != HDR || fwrite(metadata, 1, mlen, w->f) != mlen || fflush(w->f)) {
+		rc = errno ? -errno : -EIO;
+		snprintf(err, errlen, "%s: cannot write (%s)", w->tmp, strerror(-rc));
+		fclose(w->f);
+		remove(w->tmp);
+		goto err_free;
+	}
 	*out = w;
 	return 0;
 err_free:

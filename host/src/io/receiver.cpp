@@ -192,6 +192,12 @@ bool ReceiverCore::feed(const uint8_t *data, size_t len, const Endpoint &from, i
 	int32_t ahead = static_cast<int32_t>(seq - nextSeq_);
 	if (pastNewest > kRestartGap || ahead < -kRestartGap)
 		return considerRestart(std::move(rf));
+	// A number behind the newest with a later exposure time is not a late
+	// packet but a sender counting again from a lower number on the same
+	// clock (doppel-capd restarted: its sequence starts at 0). Believed only
+	// as a confirmed restart, like a far jump.
+	if (pastNewest < 0 && t > newestTime_)
+		return considerRestart(std::move(rf));
 	if (!candidates_.empty()) {
 		// The old sequence goes on: what looked like a new one was not.
 		stats_.rejectedRestarts += candidates_.size();

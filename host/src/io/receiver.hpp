@@ -12,10 +12,12 @@
 //    stream (not after an earlier sequence number's, or absurdly far on);
 //  - counts labels the marker set does not define and labels used twice;
 //  - tracks sequence numbers: losses, duplicates, late (reordered) packets,
-//    and sender restarts: a jump of more than 1000 past the newest frame is
-//    believed only when restartConfirm datagrams continue the new sequence
-//    with rising times and the old sequence has fallen silent meanwhile, so
-//    a forged or stray datagram cannot reset the stream;
+//    and sender restarts: a jump of more than 1000 past the newest frame,
+//    or a number behind it with a later exposure time (a sender counting
+//    from 0 again on the same clock), is believed only when restartConfirm
+//    datagrams continue the new sequence with rising times and the old
+//    sequence has fallen silent meanwhile, so a forged or stray datagram
+//    cannot reset the stream;
 //  - holds frames in a small jitter buffer and releases them in order;
 //  - estimates the box-to-host clock offset (minimum of arrival - t_sent
 //    over a sliding window, i.e. the offset seen by the fastest packets);

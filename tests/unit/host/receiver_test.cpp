@@ -173,6 +173,45 @@ TEST(ReceiverCore, SenderRestartStartsOver)
 	EXPECT_EQ(gap.stats().lost, 1u);
 }
 
+// Issue 14: doppel-capd killed after 3 s (300 frames) and started again
+// counts from 0 on the same (monotonic) clock: numbers behind, times ahead.
+// That is a restart once three datagrams confirm it, not 300 frames of
+// "out of range or time"; a single such datagram while the old sequence
+// goes on is not believed, and a truly late packet is still late.
+TEST(ReceiverCore, ProcessRestartOnTheSameClock)
+{
+	io::ReceiverCore rc(options(2));
+	for (uint32_t s = 0; s < 300; ++s) {
+		auto p = frameAt(s);
+		EXPECT_TRUE(rc.feed(p.data(), p.size(), kBox, 0));
+		drain(rc);
+	}
+	auto stray = frameAt(5, 4'000'000'000); // behind, later time
+	EXPECT_FALSE(rc.feed(stray.data(), stray.size(), kBox, 0));
+	auto more = frameAt(300);
+	EXPECT_TRUE(rc.feed(more.data(), more.size(), kBox, 0)); // the old sequence goes on
+	auto late = frameAt(298);
+	EXPECT_FALSE(rc.feed(late.data(), late.size(), kBox, 0));
+	EXPECT_EQ(rc.stats().duplicates + rc.stats().late, 1u);
+	EXPECT_EQ(rc.stats().rejectedRestarts, 1u);
+	EXPECT_EQ(rc.stats().restarts, 0u);
+	drain(rc);
+	const uint64_t restartNs = 3'500'000'000; // 0.5 s after the old run's last frame
+	std::vector<uint32_t> out;
+	for (uint32_t s = 0; s < 10; ++s) {
+		auto p = frameAt(s, restartNs);
+		rc.feed(p.data(), p.size(), kBox, 0);
+		for (uint32_t q : drain(rc))
+			out.push_back(q);
+	}
+	while (auto f = rc.flush())
+		out.push_back(f->header.sequence);
+	EXPECT_EQ(out, (std::vector<uint32_t>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9}));
+	EXPECT_EQ(rc.stats().restarts, 1u);
+	EXPECT_EQ(rc.stats().badFrames, 0u);
+	EXPECT_EQ(rc.stats().lost, 0u);
+}
+
 // Issue 16, bad case 3: a copy of frame 0 with sequence 100000 + i injected
 // every 5th frame must not be taken as a restart, and the stream goes on.
 TEST(ReceiverCore, ForgedRestartsAreNotBelieved)

@@ -45,3 +45,11 @@ foreach(mode lossy restart camera disk flood)
     set_tests_properties(e2e_fault_${mode} PROPERTIES ENVIRONMENT DOPPEL_CAPD_TEST_FPS=50)
   endif()
 endforeach()
+# The latency budget by stage, box frame -> solved posture on loopback
+# (scripts/bench BM_E2eLatency; docs/PERFORMANCE.md).
+doppel_add_benchmark(bench_e2e_latency
+  SOURCES bench_e2e_latency.cpp
+  LIBS doppel::capd doppel::io doppel::solve)
+if(TARGET bench_e2e_latency)
+  target_compile_definitions(bench_e2e_latency PRIVATE DOPPEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

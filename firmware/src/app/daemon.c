@@ -104,6 +104,10 @@ struct daemon {
 	int quit, exit_code;
 	FILE *dump;
 	struct lat { uint32_t hist[LAT_BINS + 1]; uint64_t n; double max_us; } lat_ready, lat_sync;
+	/* The stages of the same frames (issue 14): mid-exposure -> frames
+	 * available, available -> processing starts, processing (blobs,
+	 * reconstruction, labelling), processed -> sent (encode, sendto). */
+	struct lat lat_st_exposure, lat_st_wait, lat_st_vision, lat_st_send;
 	uint64_t frames_sent, frames_partial, markers_sent, labelled_sent, max_frames;
 	uint32_t send_errors;
 	struct log_limit lim_partial, lim_send, lim_late, lim_control;
@@ -540,10 +544,15 @@ static void emit_frames(struct daemon *d)
 	uint8_t buf[DOPPEL_WIRE_HEADER_SIZE + 4096];
 	struct core_times tm;
 
-	while (!(d->max_frames && d->frames_sent >= d->max_frames) && core_next(d->sess.core, &mf, &tm)) {
+	for (;;) {
 		struct doppel_header hdr = { 0 };
 		uint32_t sup;
 		int n, partial = 0;
+		if (d->max_frames && d->frames_sent >= d->max_frames)
+			break;
+		uint64_t t_start = now_ns();
+		if (!core_next(d->sess.core, &mf, &tm))
+			break;
 		hdr.box_id = d->box_id;
 		hdr.sequence = d->seq_marker++;
 		hdr.flags = d->hdr_flags;
@@ -573,6 +582,10 @@ static void emit_frames(struct daemon *d)
 			uint64_t t = now_ns();
 			lat_add(&d->lat_sync, t - tm.t_sync_ns);
 			lat_add(&d->lat_ready, t > tm.t_ready_ns ? t - tm.t_ready_ns : 0);
+			lat_add(&d->lat_st_exposure, tm.t_ready_ns > mf.t_exposure_ns ? tm.t_ready_ns - mf.t_exposure_ns : 0);
+			lat_add(&d->lat_st_wait, t_start > tm.t_ready_ns ? t_start - tm.t_ready_ns : 0);
+			lat_add(&d->lat_st_vision, mf.t_processed_ns - t_start);
+			lat_add(&d->lat_st_send, t - mf.t_processed_ns);
 			booth_link_frame(&d->booth, &mf, t, (double)(t - tm.t_sync_ns) * 1e-6);
 		}
 		d->frames_sent++;
@@ -1819,6 +1832,11 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		printf("doppel-capd: sync edge -> datagram sent (includes the %d us exposure): p50 %.0f us, p99 %.0f us, "
 		       "max %.0f us\n", d->cfg.camera_exposure_us, lat_pct(&d->lat_sync, 0.5), lat_pct(&d->lat_sync, 0.99),
 		       d->lat_sync.max_us);
+		printf("doppel-capd: stages p50/p99 us: mid-exposure -> frames available %.0f/%.0f, available -> "
+		       "processing %.0f/%.0f, blobs+reconstruction+labels %.0f/%.0f, encode+send %.0f/%.0f\n",
+		       lat_pct(&d->lat_st_exposure, 0.5), lat_pct(&d->lat_st_exposure, 0.99), lat_pct(&d->lat_st_wait, 0.5),
+		       lat_pct(&d->lat_st_wait, 0.99), lat_pct(&d->lat_st_vision, 0.5), lat_pct(&d->lat_st_vision, 0.99),
+		       lat_pct(&d->lat_st_send, 0.5), lat_pct(&d->lat_st_send, 0.99));
 	}
 out:
 	if (report) {
@@ -1831,6 +1849,11 @@ out:
 		report->sync_p50_us = lat_pct(&d->lat_sync, 0.5);
 		report->sync_p99_us = lat_pct(&d->lat_sync, 0.99);
 		report->sync_max_us = d->lat_sync.max_us;
+		const struct lat *st[4] = { &d->lat_st_exposure, &d->lat_st_wait, &d->lat_st_vision, &d->lat_st_send };
+		for (int i = 0; i < 4; i++) {
+			report->stage_p50_us[i] = lat_pct(st[i], 0.5);
+			report->stage_p99_us[i] = lat_pct(st[i], 0.99);
+		}
 	}
 	if (d->jsonl) {
 		int bad = ferror(d->jsonl);

@@ -19,6 +19,15 @@ struct daemon_report {
 	uint64_t frames, partial;
 	double ready_p50_us, ready_p99_us, ready_max_us;
 	double sync_p50_us, sync_p99_us, sync_max_us;
+	/* The same frames by stage (enum daemon_stage), percentiles in us. */
+	double stage_p50_us[4], stage_p99_us[4];
+};
+
+enum daemon_stage {
+	DAEMON_STAGE_EXPOSURE, /* mid-exposure -> the group's frames available */
+	DAEMON_STAGE_WAIT,     /* frames available (a partial group: its deadline) -> processing starts */
+	DAEMON_STAGE_VISION,   /* blobs, reconstruction, labelling (t_processed_ns on the wire) */
+	DAEMON_STAGE_SEND,     /* processed -> sendto returned (encode, send) */
 };
 
 /* Runs the daemon with command-line arguments (argv[0] is the program).

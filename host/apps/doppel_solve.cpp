@@ -184,8 +184,10 @@ int main(int argc, char **argv)
 			rec.posture = r.posture;
 			rec.confidence = r.confidence;
 			*out << io::formatPostureLine(rec) << '\n';
-			solved.push_back(r.posture);
-			frameTimes.push_back(f.t);
+			if (!bvhPath.empty()) { // kept only for the BVH: a live run must not grow
+				solved.push_back(r.posture);
+				frameTimes.push_back(f.t);
+			}
 		};
 		solve::CalibrationReport rep;
 		solve::PerformerModel pm;
@@ -204,7 +206,10 @@ int main(int argc, char **argv)
 			inPath = args.str("--listen", "");
 			std::vector<solve::MarkerFrame> window;
 			std::unique_ptr<solve::PoseSolver> solver;
-			std::vector<double> solveMs;
+			// Arrival -> posture written, 1 us bins up to 100 ms (the last bin
+			// takes the rest): constant memory however long the stream.
+			std::vector<uint32_t> solveHist(100001, 0);
+			uint64_t solveCount = 0;
 			receiveFrames(args, set, idleMs, [&](const solve::MarkerFrame &f, int64_t arrivalNs) {
 				if (!solver) {
 					window.push_back(f);
@@ -219,7 +224,9 @@ int main(int argc, char **argv)
 				}
 				write(f, solver->solve(f));
 				out->flush();
-				solveMs.push_back(static_cast<double>(io::monotonicNs() - arrivalNs) * 1e-6);
+				int64_t us = (io::monotonicNs() - arrivalNs) / 1000;
+				++solveHist[static_cast<size_t>(std::clamp<int64_t>(us, 0, 100000))];
+				++solveCount;
 			});
 			if (!solver) { // the stream ended inside the calibration window
 				if (window.empty())
@@ -229,11 +236,17 @@ int main(int argc, char **argv)
 				for (const auto &w : window)
 					write(w, s2.solve(w));
 			}
-			if (!solveMs.empty() && !args.has("--quiet")) {
-				std::sort(solveMs.begin(), solveMs.end());
+			if (solveCount && !args.has("--quiet")) {
+				auto pct = [&](double q) { // upper edge of the bin holding the q-quantile, ms
+					uint64_t want = std::min<uint64_t>(solveCount - 1, static_cast<uint64_t>(q * solveCount)), acc = 0;
+					for (size_t i = 0; i < solveHist.size(); ++i)
+						if ((acc += solveHist[i]) > want)
+							return static_cast<double>(i + 1) * 1e-3;
+					return 100.0;
+				};
 				std::fprintf(stderr,
 					     "doppel-solve: arrival to posture written (live frames): p50 %.3f ms, p99 %.3f ms\n",
-					     solveMs[solveMs.size() / 2], solveMs[std::min(solveMs.size() - 1, solveMs.size() * 99 / 100)]);
+					     pct(0.5), pct(0.99));
 			}
 		} else {
 			std::vector<solve::MarkerFrame> frames;

@@ -19,6 +19,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <pthread.h>
+#include <sched.h>
 #include <string>
 #include <thread>
 #include <vector>
@@ -45,8 +47,22 @@ double pct(std::vector<double> v, double q)
 	return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
-void runBooth(benchmark::State &state, std::vector<std::string> extra)
+// hostPriority > 0: the receiving and solving thread runs on SCHED_FIFO at
+// that priority (the host PC's own booth process would; here it also keeps
+// the box's real-time threads from starving it on a shared machine).
+void runBooth(benchmark::State &state, std::vector<std::string> extra, int hostPriority = 0)
 {
+	int oldPolicy = 0;
+	sched_param oldParam{};
+	pthread_getschedparam(pthread_self(), &oldPolicy, &oldParam);
+	if (hostPriority > 0) {
+		sched_param sp{};
+		sp.sched_priority = hostPriority;
+		if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) {
+			state.SkipWithError("SCHED_FIFO refused (needs CAP_SYS_NICE or an RLIMIT_RTPRIO)");
+			return;
+		}
+	}
 	const solve::MarkerSet set = io::loadMarkerSet(DOPPEL_SOURCE_DIR "/data/markersets/booth13.json");
 	io::ReceiverOptions ro;
 	ro.allowed.push_back({0x7f000001, 0});
@@ -111,6 +127,7 @@ void runBooth(benchmark::State &state, std::vector<std::string> extra)
 		lost = st.lost;
 		frames = st.frames;
 	}
+	pthread_setschedparam(pthread_self(), oldPolicy, &oldParam);
 	const char *box[] = {"exp_avail", "avail_proc", "vision", "send"};
 	for (int i = 0; i < 4; ++i) {
 		state.counters[std::string(box[i]) + "_p50_us"] = rep.stage_p50_us[i];
@@ -137,11 +154,17 @@ void BM_E2eLatency_Stripes_Realtime(benchmark::State &state)
 {
 	runBooth(state, {"--set", "camera.payload=stripes", "--set", "frames.realtime_priority=50"});
 }
+// The same with the host thread on SCHED_FIFO too (below the box's 50).
+void BM_E2eLatency_Stripes_Realtime_HostRealtime(benchmark::State &state)
+{
+	runBooth(state, {"--set", "camera.payload=stripes", "--set", "frames.realtime_priority=50"}, 40);
+}
 // Full images, normal scheduling (the default configuration).
 void BM_E2eLatency_Images(benchmark::State &state) { runBooth(state, {}); }
 
 } // namespace
 
 BENCHMARK(BM_E2eLatency_Stripes_Realtime)->Arg(1200)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_E2eLatency_Stripes_Realtime_HostRealtime)->Arg(1200)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_E2eLatency_Images)->Arg(1200)->Iterations(1)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -89,7 +89,13 @@ doppel_add_library(control
   LIBS doppel::walk doppel::physics doppel::solve doppel::model)
 # The eq. 5 scan vectorises (square roots included) only without errno and
 # with the dynamic cost model (-O2 uses the "very cheap" one).
-set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fvect-cost-model=dynamic")
+# -fvect-cost-model is gcc's; clang (the sanitizer/fuzz build) has no such
+# flag (there the loop gets clang's own vectoriser cost model).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fvect-cost-model=dynamic")
+else()
+  set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+endif()
 # control_files: the control library's I/O edge (clips, sidecars, the
 # reaction index, HITS.jsonl).
 doppel_add_library(control_files

@@ -70,6 +70,14 @@ doppel_add_fuzzer(fuzz_marker_jsonl SOURCES fuzz/fuzz_marker_jsonl.cpp LIBS dopp
 if(TARGET fuzz_marker_jsonl)
   target_compile_definitions(fuzz_marker_jsonl PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
+# Posture JSONL (doppel-eval's input) and joint maps (--jointmap), issue 14.
+doppel_add_fuzzer(fuzz_posture_jsonl SOURCES fuzz/fuzz_posture_jsonl.cpp LIBS doppel::io
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz-corpus/posture_jsonl)
+doppel_add_fuzzer(fuzz_joint_map SOURCES fuzz/fuzz_joint_map.cpp LIBS doppel::io
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz-corpus/joint_map)
+if(TARGET fuzz_joint_map)
+  target_compile_definitions(fuzz_joint_map PRIVATE DOPPEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 
 # control: the avatar control framework (tracking controllers, coordinator,
 # reactions, opponent); pure, no I/O.
@@ -81,7 +89,13 @@ doppel_add_library(control
   LIBS doppel::walk doppel::physics doppel::solve doppel::model)
 # The eq. 5 scan vectorises (square roots included) only without errno and
 # with the dynamic cost model (-O2 uses the "very cheap" one).
-set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fvect-cost-model=dynamic")
+# -fvect-cost-model is gcc's; clang (the sanitizer/fuzz build) has no such
+# flag (there the loop gets clang's own vectoriser cost model).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fvect-cost-model=dynamic")
+else()
+  set_source_files_properties(src/control/reaction_db.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+endif()
 # control_files: the control library's I/O edge (clips, sidecars, the
 # reaction index, HITS.jsonl).
 doppel_add_library(control_files

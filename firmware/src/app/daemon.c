@@ -106,6 +106,10 @@ struct daemon {
 	int quit, exit_code;
 	FILE *dump;
 	struct lat { uint32_t hist[LAT_BINS + 1]; uint64_t n; double max_us; } lat_ready, lat_sync;
+	/* The stages of the same frames (issue 14): mid-exposure -> frames
+	 * available, available -> processing starts, processing (blobs,
+	 * reconstruction, labelling), processed -> sent (encode, sendto). */
+	struct lat lat_st_exposure, lat_st_wait, lat_st_vision, lat_st_send;
 	uint64_t frames_sent, frames_partial, markers_sent, labelled_sent, max_frames;
 	uint32_t send_errors;
 	struct log_limit lim_partial, lim_send, lim_late, lim_control;
@@ -577,10 +581,15 @@ static void emit_frames(struct daemon *d)
 	uint8_t buf[DOPPEL_WIRE_HEADER_SIZE + 4096];
 	struct core_times tm;
 
-	while (!(d->max_frames && d->frames_sent >= d->max_frames) && core_next(d->sess.core, &mf, &tm)) {
+	for (;;) {
 		struct doppel_header hdr = { 0 };
 		uint32_t sup;
 		int n, partial = 0;
+		if (d->max_frames && d->frames_sent >= d->max_frames)
+			break;
+		uint64_t t_start = now_ns();
+		if (!core_next(d->sess.core, &mf, &tm))
+			break;
 		hdr.box_id = d->box_id;
 		hdr.sequence = d->seq_marker++;
 		hdr.flags = d->hdr_flags;
@@ -610,6 +619,10 @@ static void emit_frames(struct daemon *d)
 			uint64_t t = now_ns();
 			lat_add(&d->lat_sync, t - tm.t_sync_ns);
 			lat_add(&d->lat_ready, t > tm.t_ready_ns ? t - tm.t_ready_ns : 0);
+			lat_add(&d->lat_st_exposure, tm.t_ready_ns > mf.t_exposure_ns ? tm.t_ready_ns - mf.t_exposure_ns : 0);
+			lat_add(&d->lat_st_wait, t_start > tm.t_ready_ns ? t_start - tm.t_ready_ns : 0);
+			lat_add(&d->lat_st_vision, mf.t_processed_ns - t_start);
+			lat_add(&d->lat_st_send, t - mf.t_processed_ns);
 			booth_link_frame(&d->booth, &mf, t, (double)(t - tm.t_sync_ns) * 1e-6);
 		}
 		d->frames_sent++;
@@ -941,8 +954,16 @@ static int upload_calibration(struct daemon *d, const uint8_t *body, uint32_t le
 	}
 	rc = session_param(&d->sess, now_ns(), REC_PARAM_CALIBRATION, 0, exact, err, errlen);
 	if (!rc && (rc = calib_json_save(d->cfg.vision_calibration, &cal))) {
-		snprintf(err, errlen, "%.120s: cannot write (%s); the upload is live but not saved", d->cfg.vision_calibration,
-			 strerror(-rc));
+		/* Not kept, so not used either: back to the calibration on disk,
+		 * which the failed (atomic) save left as it was. */
+		char *old = calib_text(&d->cal), e2[256];
+		if (!old || session_param(&d->sess, now_ns(), REC_PARAM_CALIBRATION, 0, old, e2, sizeof(e2)))
+			snprintf(err, errlen, "%.120s: cannot write (%s), and the old calibration could not be restored",
+				 d->cfg.vision_calibration, strerror(-rc));
+		else
+			snprintf(err, errlen, "%.120s: cannot write (%s); upload refused, the old calibration stays in use",
+				 d->cfg.vision_calibration, strerror(-rc));
+		free(old);
 	}
 	if (!rc) {
 		d->cal = cal;
@@ -1851,6 +1872,11 @@ int daemon_run(int argc, char **argv, struct daemon_report *report)
 		printf("doppel-capd: sync edge -> datagram sent (includes the %d us exposure): p50 %.0f us, p99 %.0f us, "
 		       "max %.0f us\n", d->cfg.camera_exposure_us, lat_pct(&d->lat_sync, 0.5), lat_pct(&d->lat_sync, 0.99),
 		       d->lat_sync.max_us);
+		printf("doppel-capd: stages p50/p99 us: mid-exposure -> frames available %.0f/%.0f, available -> "
+		       "processing %.0f/%.0f, blobs+reconstruction+labels %.0f/%.0f, encode+send %.0f/%.0f\n",
+		       lat_pct(&d->lat_st_exposure, 0.5), lat_pct(&d->lat_st_exposure, 0.99), lat_pct(&d->lat_st_wait, 0.5),
+		       lat_pct(&d->lat_st_wait, 0.99), lat_pct(&d->lat_st_vision, 0.5), lat_pct(&d->lat_st_vision, 0.99),
+		       lat_pct(&d->lat_st_send, 0.5), lat_pct(&d->lat_st_send, 0.99));
 	}
 out:
 	if (report) {
@@ -1863,6 +1889,11 @@ out:
 		report->sync_p50_us = lat_pct(&d->lat_sync, 0.5);
 		report->sync_p99_us = lat_pct(&d->lat_sync, 0.99);
 		report->sync_max_us = d->lat_sync.max_us;
+		const struct lat *st[4] = { &d->lat_st_exposure, &d->lat_st_wait, &d->lat_st_vision, &d->lat_st_send };
+		for (int i = 0; i < 4; i++) {
+			report->stage_p50_us[i] = lat_pct(st[i], 0.5);
+			report->stage_p99_us[i] = lat_pct(st[i], 0.99);
+		}
 	}
 	/* A failed run leaves the previous outputs as they were. */
 	if (d->jsonl && finish_output(&d->jsonl_out, code, "--out-jsonl"))

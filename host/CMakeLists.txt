@@ -136,3 +136,15 @@ target_compile_definitions(doppel-render PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOUR
 target_link_libraries(doppel-render PRIVATE doppel::render doppel::io doppel::model glfw)
 doppel_warnings(doppel-render)
 doppel_add_benchmark(bench_render SOURCES bench/bench_render.cpp LIBS doppel::render doppel::model)
+# app/: doppel-host's session (marker frames -> calibration -> solver ->
+# controller -> render frames and log lines), the thread hand-off, the
+# fixed-step clock, the keyboard map and the box panel. Pure but for the
+# GLFW key codes (a header).
+doppel_add_library(app
+  SOURCES src/app/session.cpp src/app/log_line.cpp src/app/keys.cpp src/app/fixed_step.cpp
+          src/app/box_monitor.cpp
+  PUBLIC_INCLUDE ${HOST_SRC}
+  LIBS doppel::control doppel::render doppel::io doppel::solve doppel::model
+  PRIVATE_LIBS glfw)
+find_package(Threads REQUIRED)
+target_link_libraries(doppel-host PRIVATE doppel::app doppel::render glfw Threads::Threads)

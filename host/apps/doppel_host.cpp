@@ -1,259 +1,141 @@
-// doppel-host: the avatar host. Headless runs take marker JSONL (through
-// performer calibration and the solver, as doppel-solve) or a scripted
-// performer (fake:SCENARIO, through marker synthesis and the solver), run
-// the avatar controller and the opponent at a fixed rate and write the
-// evaluation log (host/src/control/README.md). `doppel-host build-db`
+// doppel-host: the avatar host. Marker frames come from the box (UDP), a
+// marker JSONL file, a BVH clip or a scripted performer (both through marker
+// synthesis); the performer is calibrated, every frame solved, and the
+// avatar controller and the opponent run at a fixed step
+// (host/src/app/session.hpp). The booth view is drawn in a window, or
+// headless through EGL into screenshots, a video or a frame strip; headless
+// runs without any picture write the evaluation log only
+// (host/src/control/README.md) and need no GL. `doppel-host build-db`
 // computes the reaction database's keys and keytimes.
+//
+// Threads (live and window runs): reception on its own thread, solve and
+// control on a fixed-step thread, rendering on the main thread (it owns the
+// GL context). Marker frames and render frames pass through bounded queues
+// that drop their oldest item when full and count it, so a slow renderer
+// never stalls reception. Headless runs of files and fake performers run
+// the same session in lockstep instead, so their logs and pictures are
+// reproducible.
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include <GLFW/glfw3.h>
+
+#include "app/box_monitor.hpp"
+#include "app/fixed_step.hpp"
+#include "app/handoff.hpp"
+#include "app/keys.hpp"
+#include "app/session.hpp"
 #include "cli.hpp"
-#include "control/coordinator.hpp"
-#include "control/input_buffer.hpp"
 #include "control/library_files.hpp"
-#include "control/opponent.hpp"
-#include "walk/walk_detector.hpp"
 #include "fake/marker_synth.hpp"
 #include "fake/scripted_performer.hpp"
 #include "fake/takes.hpp"
+#include "io/bvh.hpp"
 #include "io/input_error.hpp"
+#include "io/joint_map.hpp"
 #include "io/marker_jsonl.hpp"
 #include "io/marker_set_file.hpp"
-#include "solve/sequence.hpp"
+#include "io/output_file.hpp"
+#include "io/receiver.hpp"
+#include "render/context.hpp"
+#include "render/follow_camera.hpp"
+#include "render/render_error.hpp"
+#include "render/renderer.hpp"
+#include "render/video_writer.hpp"
 
 using namespace doppel;
 namespace fs = std::filesystem;
 
 namespace {
 
-const char *kHelp =
-	"usage: doppel-host --headless --input FILE.jsonl|fake:SCENARIO --log-json OUT.jsonl [options]\n"
+const char *kUsage =
+	"usage: doppel-host --input SRC [options]                   (a window)\n"
+	"       doppel-host --headless --input SRC --log-json OUT.jsonl [options]\n"
+	"       doppel-host --headless --input SRC --frames N --screenshot OUT.png [options]\n"
 	"       doppel-host build-db CLIP.bvh... [--out INDEX.json]\n"
-	"Drive the avatar from the player's markers: tracking control, the opponent,\n"
-	"reactions to impacts (M. Oshita, ACE 2006). Headless runs write one log line\n"
-	"per controller step (fields: host/src/control/README.md).\n"
+	"Drive the avatar from the player's markers: performer calibration, the pose\n"
+	"solver, tracking control, the opponent, reactions to impacts and walking in\n"
+	"place (M. Oshita, ACE 2006), drawn in the booth's third-person view.\n"
 	"\n"
-	"  --headless           run without the renderer (required: this build has none)\n"
+	"Input:\n"
+	"  --input SRC          udp://A.B.C.D:PORT: live MARKER_FRAME datagrams from\n"
+	"                       doppel-capd (or doppel-fake --udp), bound to that address;\n"
+	"                       FILE.jsonl: marker JSONL; FILE.bvh: a BVH clip through\n"
+	"                       marker synthesis (--jointmap, --noise-mm, --seed);\n"
+	"                       fake:SCENARIO: a scripted performer (idle, sway, punches,\n"
+	"                       walk, turn, squat, step, arms) or a seeded take (walk-1hz,\n"
+	"                       walk-1.5hz, walk-2hz, walk-3hz, walk-turn, walk-hesitant,\n"
+	"                       walk-backward, walk-dropout, mixed: host/src/fake/takes.hpp;\n"
+	"                       its own length, noise and dropouts) through marker synthesis\n"
+	"  --allow LIST         udp: comma-separated sources to accept (A.B.C.D or\n"
+	"                       A.B.C.D:PORT; default 127.0.0.1)\n"
+	"  --idle-ms N          udp, headless: end of stream after N ms without datagrams\n"
+	"                       (default 2000; before the first one it waits 10 times as long)\n"
 	"  --markerset FILE     marker set (default data/markersets/booth13.json)\n"
-	"  --input SRC          marker JSONL file, or fake:SCENARIO with a scripted\n"
-	"                       performer (idle, sway, punches, walk, turn, squat, step,\n"
-	"                       arms) or a seeded take (walk-1hz, walk-1.5hz, walk-2hz,\n"
-	"                       walk-3hz, walk-turn, walk-hesitant, walk-backward,\n"
-	"                       walk-dropout, mixed: host/src/fake/takes.hpp; its own\n"
-	"                       length, noise and dropouts) through marker synthesis\n"
-	"  --hits FILE          scripted hits, JSONL {\"t\",\"segment\",\"direction\",\"impulse\"}\n"
-	"  --seed N             opponent's random choices and fake marker noise (default 1)\n"
-	"  --log-json FILE      evaluation log, JSONL (written atomically)\n"
+	"  --jointmap FILE      joint map of a BVH input (default data/jointmaps/cmu.json)\n"
 	"  --seconds S          fake scripted performers: length (default 10)\n"
-	"  --noise-mm S         fake scripted performers: marker noise sigma (default 1)\n"
-	"  --calib-seconds S    performer calibration window (default 2)\n"
+	"  --noise-mm S         fake performers and BVH input: marker noise sigma (default 1)\n"
+	"  --calib-seconds S    performer calibration window (default 2: the quick start,\n"
+	"                       'stand still, arms relaxed', prompted on the HUD)\n"
 	"  --height M           prior stature (default 1.70)\n"
+	"Control:\n"
+	"  --hits FILE          scripted hits, JSONL {\"t\",\"segment\",\"direction\",\"impulse\"}\n"
+	"                       (t on the input's clock: seconds of the file, or of the box)\n"
+	"  --seed N             opponent's random choices and fake marker noise (default 1)\n"
 	"  --rate HZ            controller rate, 100 .. 1000 (default 100)\n"
 	"  --motions DIR        motion library folder (default data/motions): cmu/13_18.bvh\n"
 	"                       (opponent), cmu/140_03.bvh (stand-up), reactions/\n"
 	"  --reactions FILE     reaction index from build-db (default DIR/reactions/index.json\n"
 	"                       if present, else every reactions/*.bvh with its sidecar)\n"
 	"  --no-opponent        no opponent\n"
+	"  --opponent-side M    the opponent starts 2.5 m in front of the avatar and M to\n"
+	"                       its right (default 0.5: the camera behind the avatar sees\n"
+	"                       it past the shoulder; 0: straight ahead, as before)\n"
 	"  --no-walk            no walking in place (the walking motion is built from\n"
 	"                       DIR/cmu/16_47, 08_04, 132_17, 16_27, 16_20, 09_01, 16_36)\n"
 	"  --no-player-recovery the player's step never turns a fall into a recovery\n"
-	"  --quiet              no calibration or run summary on stderr\n"
+	"Output:\n"
+	"  --headless           no window; with none of --screenshot, --video, --strip no\n"
+	"                       GL either (the evaluation log alone)\n"
+	"  --log-json FILE      evaluation log, one line per controller step (atomic)\n"
+	"  --record-bvh FILE    the avatar's motion as BVH (opens in Blender; atomic)\n"
+	"  --frames N           headless: stop after N rendered frames (default: the input's end)\n"
+	"  --fps X              headless: rendered frames per second of input time (default 30)\n"
+	"  --screenshot FILE    headless: PNG of the last rendered frame\n"
+	"  --screenshot-every K headless: also FILE-NNNNNN.png every K rendered frames\n"
+	"  --video FILE         headless: every rendered frame, H.264 (.mp4/.mkv/.mov, ffmpeg)\n"
+	"  --strip FILE         headless: contact sheet of the frames every K (default 30),\n"
+	"                       the last 16\n"
+	"  --size WxH           picture size (default 1280x720; window: its first size)\n"
+	"  --view third|first   camera (default third)\n"
+	"  --overlays LIST      comma list of markers,balance,contacts,weights\n"
+	"  --no-hud             no HUD\n"
+	"  --msaa N             window: multisample anti-aliasing samples (default 0)\n"
+	"  --quiet              no calibration, event or run summary on stderr\n"
 	"build-db:\n"
 	"  CLIP.bvh...          reaction clips (io::writeBvh format) with NAME.json sidecars\n"
-	"  --out FILE           index to write (default: index.json beside the first clip)\n";
+	"  --out FILE           index to write (default: index.json beside the first clip)\n"
+	"\n"
+	"Window keys:\n";
 
-std::string jsonStr(const std::string &s)
+std::string helpText()
 {
-	std::string o = "\"";
-	for (char c : s) {
-		if (c == '"' || c == '\\')
-			o += '\\';
-		if (static_cast<unsigned char>(c) < 0x20)
-			continue;
-		o += c;
-	}
-	return o + "\"";
+	return std::string(kUsage) + app::keyHelpText() +
+	       "Exit status: 0 ok, 1 bad input, a failed output or rendering failure, 2 bad options.\n";
 }
-
-void num(std::string &o, double v)
-{
-	char b[32];
-	if (!std::isfinite(v))
-		v = 0.0;
-	std::snprintf(b, sizeof b, "%.4f", v);
-	if (std::strcmp(b, "-0.0000") == 0)
-		std::strcpy(b, "0.0000");
-	o += b;
-}
-
-void vec(std::string &o, const model::Vec3 &v)
-{
-	o += '[';
-	num(o, v.x);
-	o += ',';
-	num(o, v.y);
-	o += ',';
-	num(o, v.z);
-	o += ']';
-}
-
-void segments(std::string &o, const model::Pose &p)
-{
-	o += '{';
-	for (int s = 0; s < model::kSegmentCount; ++s) {
-		if (s)
-			o += ',';
-		o += '"';
-		o += model::segmentName(s);
-		o += "\":";
-		vec(o, p.position[static_cast<size_t>(s)]);
-	}
-	o += '}';
-}
-
-void weights(std::string &o, const control::PartWeights &w)
-{
-	o += '{';
-	for (int p = 0; p < control::kPartCount; ++p) {
-		if (p)
-			o += ',';
-		o += '"';
-		o += control::partName(p);
-		o += "\":";
-		num(o, w[static_cast<size_t>(p)]);
-	}
-	o += '}';
-}
-
-const char *opponentMode(control::Opponent::Mode m)
-{
-	switch (m) {
-	case control::Opponent::Mode::kApproach:
-		return "approach";
-	case control::Opponent::Mode::kAttack:
-		return "attack";
-	case control::Opponent::Mode::kWait:
-		return "wait";
-	}
-	return "wait";
-}
-
-// One log line per controller step (the contract of issue 11).
-std::string logLine(const control::AvatarStatus &s, const control::MotionLibrary &lib,
-		    const control::Opponent *opp, int hitsApplied)
-{
-	std::string o;
-	o.reserve(2600);
-	o += "{\"t\":";
-	num(o, s.t);
-	o += ",\"walk\":{\"state\":\"";
-	o += walk::walkStateName(s.walk.state);
-	o += "\",\"speed\":";
-	num(o, s.walking ? s.walk.speed : 0.0);
-	o += ",\"turn\":";
-	num(o, s.walking ? s.walk.turn : 0.0);
-	o += ",\"walking\":";
-	o += s.walking ? "true" : "false";
-	o += '}';
-	o += ",\"reaction\":{\"phase\":\"";
-	o += control::phaseName(s.phase);
-	o += "\",\"type\":";
-	const char *type = control::reactionTypeName(s.type);
-	o += type ? std::string("\"") + type + "\"" : std::string("null");
-	o += ",\"clip\":";
-	if (s.standingUp && lib.standUp)
-		o += jsonStr(lib.standUp->name);
-	else if (s.clip >= 0)
-		o += jsonStr(lib.reactions[static_cast<size_t>(s.clip)].motion.name);
-	else
-		o += "null";
-	o += ",\"recovered_by_player\":";
-	o += s.recoveredByPlayer ? "true" : "false";
-	o += "},\"balance\":{\"xcom\":[";
-	num(o, s.balance.xcom.x);
-	o += ',';
-	num(o, s.balance.xcom.z);
-	o += "],\"inside\":";
-	o += s.balance.inside ? "true" : "false";
-	o += "},\"weights\":";
-	weights(o, s.input);
-	o += ",\"system_weights\":";
-	weights(o, s.system);
-	o += ",\"root\":";
-	vec(o, s.pose.position[model::kPelvis]);
-	o += ",\"heading\":";
-	num(o, s.heading);
-	o += ",\"segments\":";
-	segments(o, s.pose);
-	o += ",\"input_segments\":";
-	segments(o, s.inputPose);
-	o += ",\"feet_locked\":[";
-	o += s.footLocked[0] ? "true," : "false,";
-	o += s.footLocked[1] ? "true]" : "false]";
-	o += ",\"impacts\":" + std::to_string(hitsApplied);
-	if (opp) {
-		o += ",\"opponent\":{\"root\":";
-		vec(o, opp->pose().position[model::kPelvis]);
-		o += ",\"mode\":\"";
-		o += opponentMode(opp->mode());
-		o += "\",\"segments\":";
-		segments(o, opp->pose());
-		o += '}';
-	}
-	o += "}\n";
-	return o;
-}
-
-// An output file written to a temporary beside it and renamed into place
-// only when everything was written.
-class AtomicOut {
-public:
-	explicit AtomicOut(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp")
-	{
-		f_ = std::fopen(tmp_.c_str(), "wb");
-		if (!f_)
-			throw io::InputError(path_ + ": cannot create file (" + std::strerror(errno) + ")");
-	}
-	~AtomicOut()
-	{
-		if (f_) {
-			std::fclose(f_);
-			std::remove(tmp_.c_str());
-		}
-	}
-	void write(const std::string &s)
-	{
-		if (std::fwrite(s.data(), 1, s.size(), f_) != s.size())
-			ok_ = false;
-	}
-	void commit()
-	{
-		const bool closed = std::fclose(f_) == 0;
-		f_ = nullptr;
-		if (!ok_ || !closed) {
-			std::remove(tmp_.c_str());
-			throw io::InputError(path_ + ": write error");
-		}
-		if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
-			std::remove(tmp_.c_str());
-			throw io::InputError(path_ + ": cannot replace file (" + std::strerror(errno) + ")");
-		}
-	}
-
-private:
-	std::string path_, tmp_;
-	std::FILE *f_ = nullptr;
-	bool ok_ = true;
-};
 
 int buildDb(int argc, char **argv)
 {
@@ -262,7 +144,7 @@ int buildDb(int argc, char **argv)
 	for (int i = 2; i < argc; ++i) {
 		std::string a = argv[i];
 		if (a == "-h" || a == "--help") {
-			std::fputs(kHelp, stdout);
+			std::fputs(helpText().c_str(), stdout);
 			return 0;
 		}
 		if (a == "--out") {
@@ -307,84 +189,6 @@ int buildDb(int argc, char **argv)
 	return 0;
 }
 
-// The solved player motion: (t, posture) per input frame, and the body.
-struct Solved {
-	std::vector<double> t;
-	std::vector<model::Posture> postures;
-	std::vector<std::array<double, model::kSegmentCount>> confidence;
-	model::Skeleton skeleton;
-	std::string summary;
-};
-
-Solved solveInput(const std::string &input, const solve::MarkerSet &set, const solve::SequenceOptions &so,
-		  double seconds, double noiseMm, uint64_t seed)
-{
-	std::vector<solve::MarkerFrame> frames;
-	if (input.rfind("fake:", 0) == 0) {
-		const std::string name = input.substr(5);
-		auto script = fake::scriptFromName(name);
-		std::optional<fake::Take> take;
-		if (!script)
-			take = fake::namedTake(name, seed);
-		if (!script && !take) {
-			std::string all;
-			for (const auto &n : fake::scriptNames())
-				all += (all.empty() ? "" : ", ") + n;
-			for (const auto &n : fake::takeNames())
-				all += ", " + n;
-			throw io::InputError("--input: '" + name + "' is not a scenario (" + all + ")");
-		}
-		fake::ScriptOptions sc;
-		fake::ScriptedPerformer perf(script ? *script : fake::Script::kIdle, sc);
-		fake::SynthOptions syn;
-		syn.noiseMm = noiseMm;
-		syn.seed = seed;
-		if (take) { // a take brings its body, noise, length and dropouts
-			syn.noiseMm = take->style().noiseMm;
-			syn.blackouts = take->blackouts();
-			seconds = take->duration();
-		}
-		fake::MarkerSynth synth(set, syn);
-		const double fps = 100.0;
-		const int n = std::max(1, static_cast<int>(seconds * fps));
-		for (int i = 0; i < n; ++i) {
-			const double t = i / fps;
-			const model::Pose pose = take ? model::forwardKinematics(take->skeleton(), take->posture(t))
-						      : model::forwardKinematics(perf.skeleton(), perf.posture(t));
-			frames.push_back(synth.frame(pose, i, t));
-		}
-	} else {
-		std::ifstream in = io::openInputFile(input);
-		frames = io::readMarkerJsonl(in, set, input);
-		if (frames.empty())
-			throw io::InputError(input + ": no marker frames");
-		for (size_t i = 1; i < frames.size(); ++i)
-			if (!(frames[i].t >= frames[i - 1].t))
-				throw io::InputError(input + ": frame " + std::to_string(frames[i].frame) + ": t goes backwards");
-	}
-	Solved out;
-	solve::CalibrationReport rep;
-	solve::PerformerModel pm;
-	std::vector<solve::SolveResult> res;
-	try {
-		res = solve::solveSequence(frames, set, so, &rep, &pm);
-	} catch (const std::invalid_argument &e) {
-		throw io::InputError(input + ": " + e.what());
-	}
-	out.skeleton = pm.skeleton;
-	out.summary = rep.summary();
-	for (size_t i = 0; i < frames.size(); ++i) {
-		if (!res[i].valid)
-			continue;
-		out.t.push_back(frames[i].t);
-		out.postures.push_back(res[i].posture);
-		out.confidence.push_back(res[i].confidence);
-	}
-	if (out.t.empty())
-		throw io::InputError(input + ": no frame shows the pelvis");
-	return out;
-}
-
 void loadLibrary(const std::string &dir, const std::string &reactions, control::MotionLibrary &lib,
 		 std::unique_ptr<control::MotionClip> &boxing, bool wantOpponent, bool quiet)
 {
@@ -411,6 +215,513 @@ void loadLibrary(const std::string &dir, const std::string &reactions, control::
 			     dir.c_str());
 }
 
+
+struct Options {
+	std::string input;
+	int width = 1280, height = 720;
+	bool headless = false;
+	bool quiet = false;
+	double fps = 30.0;
+	long frames = 0; // 0 = until the input ends
+	std::string screenshot, video, strip, logJson, recordBvh;
+	int every = 0; // --screenshot-every
+	int msaa = 0;
+	double idleMs = 2000.0;
+	render::ViewOptions view;
+	render::CameraMode mode = render::CameraMode::ThirdPerson;
+	bool pictures() const { return !screenshot.empty() || !video.empty() || !strip.empty(); }
+};
+
+// Marker frames of a file or a fake performer, all at once (offline input).
+std::vector<solve::MarkerFrame> offlineFrames(const std::string &input, const solve::MarkerSet &set,
+					      const cli::Args &args, double seconds, double noiseMm, uint64_t seed)
+{
+	std::vector<solve::MarkerFrame> frames;
+	fake::SynthOptions syn;
+	syn.noiseMm = noiseMm;
+	syn.seed = seed;
+	if (input.rfind("fake:", 0) == 0) {
+		const std::string name = input.substr(5);
+		auto script = fake::scriptFromName(name);
+		std::optional<fake::Take> take;
+		if (!script)
+			take = fake::namedTake(name, seed);
+		if (!script && !take) {
+			std::string all;
+			for (const auto &n : fake::scriptNames())
+				all += (all.empty() ? "" : ", ") + n;
+			for (const auto &n : fake::takeNames())
+				all += ", " + n;
+			throw io::InputError("--input: '" + name + "' is not a scenario (" + all + ")");
+		}
+		fake::ScriptOptions sc;
+		fake::ScriptedPerformer perf(script ? *script : fake::Script::kIdle, sc);
+		if (take) { // a take brings its body, noise, length and dropouts
+			syn.noiseMm = take->style().noiseMm;
+			syn.blackouts = take->blackouts();
+			seconds = take->duration();
+		}
+		fake::MarkerSynth synth(set, syn);
+		const double fps = 100.0;
+		const int n = std::max(1, static_cast<int>(seconds * fps));
+		for (int i = 0; i < n; ++i) {
+			const double t = i / fps;
+			const model::Pose pose = take ? model::forwardKinematics(take->skeleton(), take->posture(t))
+						      : model::forwardKinematics(perf.skeleton(), perf.posture(t));
+			frames.push_back(synth.frame(pose, i, t));
+		}
+		return frames;
+	}
+	std::string ext = fs::path(input).extension().string();
+	std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+	if (ext == ".bvh") {
+		io::JointMap map = io::loadJointMap(args.str("--jointmap", cli::dataPath("jointmaps/cmu.json")));
+		io::MappedClip clip(io::loadBvh(input), map, input);
+		fake::MarkerSynth synth(set, syn);
+		for (int i = 0; i < clip.frameCount(); ++i)
+			frames.push_back(synth.frame(clip.pose(i), i, i * clip.frameTime()));
+		if (frames.empty())
+			throw io::InputError(input + ": no frames");
+		return frames;
+	}
+	std::ifstream in = io::openInputFile(input);
+	frames = io::readMarkerJsonl(in, set, input);
+	if (frames.empty())
+		throw io::InputError(input + ": no marker frames");
+	for (size_t i = 1; i < frames.size(); ++i)
+		if (!(frames[i].t >= frames[i - 1].t))
+			throw io::InputError(input + ": frame " + std::to_string(frames[i].frame) + ": t goes backwards");
+	return frames;
+}
+
+io::ReceiverOptions receiverOptions(const std::string &allow, const solve::MarkerSet &set)
+{
+	io::ReceiverOptions ro;
+	ro.knownLabels = io::wireLabels(set);
+	size_t start = 0;
+	while (start <= allow.size()) {
+		size_t comma = allow.find(',', start);
+		std::string item = allow.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+		auto a = io::parseEndpoint(item);
+		if (!a)
+			throw io::InputError("--allow: '" + item + "': expected A.B.C.D or A.B.C.D:PORT");
+		ro.allowed.push_back(*a);
+		if (comma == std::string::npos)
+			break;
+		start = comma + 1;
+	}
+	return ro;
+}
+
+// A marker frame handed from the input thread to the step thread.
+struct InFrame {
+	solve::MarkerFrame frame;
+	int64_t arrivalNs = 0;
+	app::CameraReport cams;
+	bool live = false; // from the receiver (counts for the box panel)
+};
+
+// A picture's content handed from the step thread to the renderer.
+struct OutFrame {
+	render::Frame frame;
+	double t = 0.0; // controller time
+};
+
+// The statistics the receiver thread publishes.
+struct SharedStats {
+	std::mutex m;
+	io::ReceiverStats rx;
+	bool haveRx = false;
+};
+
+// Everything written per controller step: the log and the BVH motion.
+class StepOutputs {
+public:
+	explicit StepOutputs(const Options &o)
+	{
+		if (!o.logJson.empty())
+			log_ = std::make_unique<io::OutputFile>(o.logJson);
+		if (!o.recordBvh.empty())
+			bvh_ = std::make_unique<io::OutputFile>(o.recordBvh);
+	}
+	void step(const app::HostSession &s)
+	{
+		++steps_;
+		if (log_)
+			log_->stream() << s.logLine();
+		if (bvh_)
+			motion_.push_back(s.status().state.posture);
+	}
+	void commit(const app::HostSession &s)
+	{
+		if (log_)
+			log_->commit();
+		if (bvh_) {
+			if (motion_.empty())
+				throw io::InputError(bvh_->path() + ": no controller step to record");
+			io::writeBvh(bvh_->stream(), s.avatarSkeleton(), motion_, s.dt());
+			bvh_->commit();
+		}
+	}
+	long steps() const { return steps_; }
+
+private:
+	std::unique_ptr<io::OutputFile> log_, bvh_;
+	std::vector<model::Posture> motion_;
+	long steps_ = 0;
+};
+
+// The headless pictures: screenshots, a video, a strip, from rendered frames.
+class PictureOutputs {
+public:
+	PictureOutputs(const Options &o, render::HeadlessRenderer &r) : o_(o), r_(r)
+	{
+		if (!o.video.empty())
+			video_ = std::make_unique<render::VideoWriter>(o.video, o.width, o.height, o.fps);
+		if (!o.strip.empty() && o_.every == 0)
+			stripEvery_ = 30;
+		else
+			stripEvery_ = o_.every;
+	}
+	// Render one frame. Returns false once --frames frames are done.
+	bool add(const render::Frame &f)
+	{
+		const auto t0 = std::chrono::steady_clock::now();
+		r_.render(f, img_);
+		renderSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+		++count_;
+		if (video_)
+			video_->write(img_);
+		if (o_.every > 0 && count_ % o_.every == 0 && !o_.screenshot.empty())
+			writeShot(numbered(count_));
+		if (!o_.strip.empty() && (count_ - 1) % stripEvery_ == 0) {
+			strip_.push_back(img_);
+			if (strip_.size() > 16)
+				strip_.erase(strip_.begin());
+		}
+		return o_.frames == 0 || count_ < o_.frames;
+	}
+	void finish()
+	{
+		if (count_ == 0)
+			throw io::InputError("nothing was rendered (the input ended before the controller started)");
+		if (!o_.screenshot.empty())
+			writeShot(o_.screenshot);
+		if (!o_.strip.empty())
+			render::writePng(render::contactSheet(strip_, 4, std::max(64, std::min(480, o_.width / 2))),
+					 o_.strip);
+		if (video_)
+			video_->finish();
+	}
+	long count() const { return count_; }
+	double renderSeconds() const { return renderSeconds_; }
+	const std::vector<std::string> &written() const { return written_; }
+
+private:
+	std::string numbered(long n) const
+	{
+		fs::path p(o_.screenshot);
+		char num[32];
+		std::snprintf(num, sizeof num, "-%06ld", n);
+		return (p.parent_path() / (p.stem().string() + num + p.extension().string())).string();
+	}
+	void writeShot(const std::string &path)
+	{
+		render::writePng(img_, path);
+		written_.push_back(path);
+	}
+	const Options &o_;
+	render::HeadlessRenderer &r_;
+	std::unique_ptr<render::VideoWriter> video_;
+	render::Image img_;
+	std::vector<render::Image> strip_;
+	std::vector<std::string> written_;
+	int stripEvery_ = 30;
+	long count_ = 0;
+	double renderSeconds_ = 0.0;
+};
+
+// The camera for a stream of frames: the follow camera advanced by the
+// frames' time steps, the view toggles applied.
+render::Frame viewed(const OutFrame &f, render::FollowCamera &cam, const render::ViewOptions &view, double dt)
+{
+	render::Frame fr = f.frame;
+	fr.view = view;
+	fr.camera = cam.update(render::subjectOf(fr.avatar, fr.opponent ? &*fr.opponent : nullptr), std::max(0.0, dt));
+	return fr;
+}
+
+void printEvents(const app::HostSession &s)
+{
+	for (const app::SessionEvent &e : s.events()) {
+		if (e.kind == "calibrated")
+			continue; // printed as the calibration line
+		std::fprintf(stderr, "doppel-host: event %.2f s: %s%s%s\n", e.t - s.firstInputTime(), e.kind.c_str(),
+			     e.detail.empty() ? "" : ": ", e.detail.c_str());
+	}
+}
+
+// The threads' shared state.
+struct Pipeline {
+	app::BoundedQueue<InFrame> in{1024};
+	app::BoundedQueue<OutFrame> out;
+	app::BoundedQueue<app::Action> actions{64};
+	SharedStats stats;
+	std::atomic<bool> stop{false};
+	std::mutex errorMutex;
+	std::string error;
+	uint64_t skippedTicks = 0;
+	explicit Pipeline(size_t outCapacity) : out(outCapacity) {}
+	void fail(const std::string &e)
+	{
+		{
+			std::lock_guard<std::mutex> l(errorMutex);
+			if (error.empty())
+				error = e;
+		}
+		stop = true;
+		in.close();
+		out.close();
+	}
+};
+
+// Reception: datagrams -> ReceiverCore -> marker frames, until stopped or
+// (endOnIdle) the stream goes quiet.
+void receiveLoop(Pipeline &p, io::UdpReceiver &rx, const solve::MarkerSet &set, double idleMs, bool endOnIdle)
+{
+	try {
+		bool any = false;
+		int64_t last = io::monotonicNs();
+		auto push = [&](io::ReceivedFrame &f) {
+			p.in.push(InFrame{io::toMarkerFrame(*f.frame, set), f.arrivalNs, app::cameraReport(*f.frame), true});
+		};
+		while (!p.stop) {
+			const int n = rx.poll(20);
+			const int64_t now = io::monotonicNs();
+			if (n > 0) {
+				last = now;
+				any = true;
+			}
+			while (auto f = rx.core().pop())
+				push(*f);
+			{
+				std::lock_guard<std::mutex> l(p.stats.m);
+				p.stats.rx = rx.core().stats();
+				p.stats.haveRx = true;
+			}
+			if (endOnIdle && static_cast<double>(now - last) * 1e-6 > (any ? idleMs : 10.0 * idleMs))
+				break;
+		}
+		while (auto f = rx.core().flush())
+			push(*f);
+		std::lock_guard<std::mutex> l(p.stats.m);
+		p.stats.rx = rx.core().stats();
+	} catch (const std::exception &e) {
+		p.fail(std::string("receiver: ") + e.what());
+	}
+	p.in.close();
+}
+
+// A recorded or fake input played at its own pace (window runs).
+void replayLoop(Pipeline &p, const std::vector<solve::MarkerFrame> &frames)
+{
+	const int64_t start = io::monotonicNs();
+	const double t0 = frames.front().t;
+	for (const solve::MarkerFrame &f : frames) {
+		const int64_t due = start + static_cast<int64_t>((f.t - t0) * 1e9);
+		for (int64_t now = io::monotonicNs(); now < due && !p.stop; now = io::monotonicNs())
+			std::this_thread::sleep_for(std::chrono::nanoseconds(std::min<int64_t>(due - now, 50000000)));
+		if (p.stop)
+			break;
+		p.in.push(InFrame{f, io::monotonicNs(), {}, false});
+	}
+	p.in.close();
+}
+
+struct StepLoopOptions {
+	bool endWithInput = true; // headless: done when the input ends; window: go on holding the input
+	bool live = false;        // udp input: fill the box panel
+	double picturePeriod = 0; // headless: stream seconds between pictures; 0: one per tick (window)
+	double margin = 0.02;     // s the controller stays behind the newest frame (jitter)
+	double maxHold = 0.0;     // s it may run past the newest frame; 0 = no limit
+};
+
+// Solve and control at the fixed step: take the frames that came, step the
+// controller up to the newest frame's time (carried on by the wall clock
+// since it arrived, less a margin), write the step outputs, publish pictures.
+void stepLoop(Pipeline &p, app::HostSession &s, StepOutputs &outs, app::BoxMonitor &mon, const StepLoopOptions &o,
+	      const std::string &input)
+{
+	try {
+		app::FixedStepClock clock(static_cast<int64_t>(1e9 / 100.0), io::monotonicNs());
+		double lastT = 0.0;
+		int64_t lastArrival = 0;
+		bool haveFrame = false, inputDone = false;
+		double nextPicture = -1e300;
+		auto publish = [&](double t) {
+			if (o.live) {
+				io::ReceiverStats rx;
+				{
+					std::lock_guard<std::mutex> l(p.stats.m);
+					rx = p.stats.rx;
+				}
+				s.setBoxStatus(mon.status(io::monotonicNs(), rx, p.in.dropped()));
+			}
+			p.out.push(OutFrame{s.frame(), t});
+		};
+		while (!p.stop) {
+			std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(clock.nextNs())));
+			clock.due(io::monotonicNs());
+			for (app::Action a : p.actions.drain())
+				s.apply(a);
+			const bool closed = p.in.closed();
+			for (InFrame &f : p.in.drain()) {
+				s.pushFrame(f.frame);
+				if (f.live)
+					mon.frame(f.arrivalNs, f.cams);
+				lastT = f.frame.t;
+				lastArrival = f.arrivalNs;
+				haveFrame = true;
+			}
+			if (closed && !inputDone) {
+				inputDone = true;
+				s.finishInput();
+				if (!s.started())
+					throw io::InputError(input + (haveFrame ? ": no frame shows the pelvis" : ": no marker frames received"));
+			}
+			if (!haveFrame)
+				continue;
+			const int64_t now = io::monotonicNs();
+			// Past the newest frame the input is held; headless runs hold it
+			// at most maxHold (a stream that ended is not stepped on).
+			double horizon = lastT + static_cast<double>(now - lastArrival) * 1e-9 - o.margin;
+			if (o.maxHold > 0.0)
+				horizon = std::min(horizon, lastT + o.maxHold);
+			if (inputDone && o.endWithInput)
+				horizon = s.lastSolvedTime();
+			int n = s.advance(horizon, [&] {
+				outs.step(s);
+				if (o.picturePeriod > 0.0 && s.time() >= nextPicture - 1e-9) {
+					publish(s.time());
+					nextPicture = s.time() + o.picturePeriod;
+				}
+			});
+			if (o.picturePeriod <= 0.0 || (!s.started() && lastT >= nextPicture)) {
+				publish(s.started() ? s.time() : lastT);
+				if (!s.started())
+					nextPicture = lastT + o.picturePeriod;
+			}
+			(void)n;
+			if (inputDone && o.endWithInput)
+				break;
+		}
+		p.skippedTicks = clock.skipped();
+	} catch (const io::InputError &e) {
+		p.fail(e.what());
+	} catch (const std::exception &e) {
+		p.fail(input + ": " + e.what());
+	}
+	p.out.close();
+}
+
+int runWindow(Pipeline &p, const Options &o)
+{
+	auto win = render::Window::create(o.width, o.height, "doppel-host", true, o.msaa);
+	render::Renderer renderer;
+	render::FollowCamera cam;
+	cam.setMode(o.mode);
+	render::ViewOptions view = o.view;
+	std::optional<OutFrame> latest;
+	auto last = std::chrono::steady_clock::now();
+	while (!win->shouldClose() && !p.stop) {
+		win->pollEvents();
+		for (const render::KeyPress &k : win->takeKeys()) {
+			const app::Action a = app::actionForKey(k.key, k.mods);
+			if (a == app::Action::kQuit)
+				win->requestClose();
+			else if (a == app::Action::kReset)
+				cam.reset(), p.actions.push(a);
+			else if (!app::applyViewAction(a, view, cam) && a != app::Action::kNone)
+				p.actions.push(a);
+		}
+		while (auto f = p.out.tryPop())
+			latest = std::move(f);
+		int w = 0, h = 0;
+		win->framebufferSize(&w, &h);
+		if (!latest || w < 1 || h < 1) {
+			std::this_thread::sleep_for(std::chrono::milliseconds(10));
+			continue;
+		}
+		const auto now = std::chrono::steady_clock::now();
+		const double dt = std::chrono::duration<double>(now - last).count();
+		last = now;
+		cam.setAspect(double(w) / double(h));
+		renderer.draw(viewed(*latest, cam, view, dt), render::RenderTarget{0, w, h});
+		win->swapBuffers();
+	}
+	p.stop = true;
+	return 0;
+}
+
+// Headless pictures from the step thread's frames, until it closes the queue.
+void renderFrames(Pipeline &p, PictureOutputs &pics, const Options &o)
+{
+	render::FollowCamera cam;
+	cam.setMode(o.mode);
+	cam.setAspect(double(o.width) / double(o.height));
+	double prev = 0.0;
+	bool first = true;
+	for (;;) {
+		std::optional<OutFrame> f = p.out.popFor(std::chrono::milliseconds(100));
+		if (!f) {
+			if (p.out.closed() && p.out.size() == 0)
+				break;
+			continue;
+		}
+		const double dt = first ? 0.0 : f->t - prev;
+		first = false;
+		prev = f->t;
+		if (!pics.add(viewed(*f, cam, o.view, dt))) {
+			p.stop = true;
+			break;
+		}
+	}
+}
+
+// The same session in lockstep (headless file and fake runs): every frame
+// in, then the controller steps over the input's span, a picture every
+// 1 / fps seconds.
+void runLockstep(app::HostSession &s, const std::vector<solve::MarkerFrame> &frames, const std::string &input,
+		 StepOutputs &outs, PictureOutputs *pics, const Options &o)
+{
+	try {
+		for (const solve::MarkerFrame &f : frames)
+			s.pushFrame(f);
+		s.finishInput();
+	} catch (const std::invalid_argument &e) {
+		throw io::InputError(input + ": " + e.what());
+	}
+	if (!s.started())
+		throw io::InputError(input + ": no frame shows the pelvis");
+	const double t0 = s.time(), t1 = s.lastSolvedTime();
+	const long steps = std::lround(std::floor((t1 - t0) / s.dt() + 1e-9));
+	render::FollowCamera cam;
+	cam.setMode(o.mode);
+	cam.setAspect(double(o.width) / double(o.height));
+	double nextPicture = t0, prev = t0;
+	for (long i = 0; i < steps; ++i) {
+		s.step();
+		outs.step(s);
+		if (pics && s.time() >= nextPicture - 1e-9) {
+			const bool more = pics->add(viewed(OutFrame{s.frame(), s.time()}, cam, o.view, s.time() - prev));
+			prev = s.time();
+			nextPicture += 1.0 / o.fps;
+			if (!more)
+				break;
+		}
+	}
+}
+
 } // namespace
 
 int main(int argc, char **argv)
@@ -419,10 +730,12 @@ int main(int argc, char **argv)
 		return buildDb(argc, argv);
 	cli::Args args(argc, argv,
 		       {"--markerset", "--input", "--hits", "--seed", "--log-json", "--seconds", "--noise-mm",
-			"--calib-seconds", "--height", "--rate", "--motions", "--reactions"},
-		       {"--headless", "--no-opponent", "--no-player-recovery", "--no-walk", "--quiet"});
+			"--calib-seconds", "--height", "--rate", "--motions", "--reactions", "--allow", "--idle-ms",
+			"--jointmap", "--opponent-side", "--frames", "--fps", "--screenshot", "--screenshot-every", "--video", "--strip",
+			"--record-bvh", "--size", "--view", "--overlays", "--msaa"},
+		       {"--headless", "--no-opponent", "--no-player-recovery", "--no-walk", "--quiet", "--no-hud"});
 	if (args.help()) {
-		std::fputs(kHelp, stdout);
+		std::fputs(helpText().c_str(), stdout);
 		return 0;
 	}
 	const double seed = args.num("--seed", 1.0, 0.0, 9.007199254740992e15);
@@ -431,108 +744,224 @@ int main(int argc, char **argv)
 	const double calibSeconds = args.num("--calib-seconds", 2.0, 0.1, 600.0);
 	const double height = args.num("--height", 1.70, 1.0, 2.3);
 	const double rate = args.num("--rate", 100.0, 100.0, 1000.0);
-	if (args.error().empty() && seed != std::floor(seed))
-		std::fprintf(stderr, "doppel-host: --seed: '%s' is not a whole number\n", args.str("--seed", "").c_str());
-	if (!args.error().empty() || seed != std::floor(seed)) {
-		if (!args.error().empty())
-			std::fprintf(stderr, "doppel-host: %s\n", args.error().c_str());
+	const double side = args.num("--opponent-side", 0.5, -3.0, 3.0);
+	Options o;
+	o.fps = args.num("--fps", 30.0, 1.0, 240.0);
+	o.frames = std::lround(args.num("--frames", 0.0, 1.0, 1e7));
+	o.every = int(args.num("--screenshot-every", 0.0, 1.0, 1e6));
+	o.msaa = int(args.num("--msaa", 0.0, 0.0, 16.0));
+	o.idleMs = args.num("--idle-ms", 2000.0, 10.0, 3.6e6);
+	std::string err = args.error();
+	if (err.empty() && seed != std::floor(seed))
+		err = "--seed: '" + args.str("--seed", "") + "' is not a whole number";
+	o.headless = args.has("--headless");
+	o.quiet = args.has("--quiet");
+	o.input = args.str("--input", "");
+	o.screenshot = args.str("--screenshot", "");
+	o.video = args.str("--video", "");
+	o.strip = args.str("--strip", "");
+	o.logJson = args.str("--log-json", "");
+	o.recordBvh = args.str("--record-bvh", "");
+	const std::string size = args.str("--size", "1280x720");
+	if (err.empty()) {
+		int w = 0, h = 0;
+		char tail = 0;
+		if (std::sscanf(size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 8192 || h > 8192)
+			err = "--size: '" + size + "' is not WxH with both from 16 to 8192";
+		o.width = w;
+		o.height = h;
+	}
+	const std::string view = args.str("--view", "third");
+	if (view == "first")
+		o.mode = render::CameraMode::FirstPerson;
+	else if (view != "third" && err.empty())
+		err = "--view: '" + view + "' is not third or first";
+	const std::string overlays = args.str("--overlays", "");
+	for (size_t pos = 0; pos < overlays.size() && err.empty();) {
+		size_t comma = overlays.find(',', pos);
+		std::string name = overlays.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+		pos = comma == std::string::npos ? overlays.size() : comma + 1;
+		if (name == "markers")
+			o.view.markers = true;
+		else if (name == "balance")
+			o.view.balance = true;
+		else if (name == "contacts")
+			o.view.contacts = true;
+		else if (name == "weights")
+			o.view.weights = true;
+		else
+			err = "--overlays: '" + name + "' is not markers, balance, contacts or weights";
+	}
+	o.view.hud = !args.has("--no-hud");
+	const bool udp = o.input.rfind("udp://", 0) == 0;
+	if (err.empty() && o.input.empty())
+		err = "--input is required (see --help)";
+	if (err.empty() && !o.headless) {
+		const char *d = std::getenv("DISPLAY"), *wl = std::getenv("WAYLAND_DISPLAY");
+		if ((!d || !*d) && (!wl || !*wl))
+			err = "no display (DISPLAY and WAYLAND_DISPLAY are unset): run with --headless";
+		else if (o.pictures() || args.has("--frames"))
+			err = "--screenshot, --video, --strip and --frames are for --headless runs";
+	}
+	if (err.empty() && o.headless && !o.pictures() && o.logJson.empty() && o.recordBvh.empty())
+		err = "nothing to write: --log-json is required without --screenshot, --video, --strip or --record-bvh";
+	if (err.empty() && o.every > 0 && o.screenshot.empty() && o.strip.empty())
+		err = "--screenshot-every needs --screenshot (the numbered files are named after it) or --strip";
+	if (err.empty() && !o.video.empty() && (o.width % 2 || o.height % 2))
+		err = "--size must be even in both for --video";
+	{
+		std::vector<std::string> outs;
+		for (const std::string *f : {&o.logJson, &o.recordBvh, &o.screenshot, &o.video, &o.strip})
+			if (!f->empty()) {
+				if (err.empty() && std::find(outs.begin(), outs.end(), *f) != outs.end())
+					err = *f + ": named by two outputs";
+				if (err.empty() && !udp && io::sameFile(*f, o.input))
+					err = *f + ": the output would overwrite the input " + o.input;
+				outs.push_back(*f);
+			}
+	}
+	if (!err.empty()) {
+		std::fprintf(stderr, "doppel-host: %s\n", err.c_str());
 		return 2;
 	}
-	if (!args.has("--headless")) {
-		std::fprintf(stderr, "doppel-host: this build has no renderer yet; run with --headless\n");
-		return 2;
-	}
-	for (const char *need : {"--input", "--log-json"})
-		if (!args.has(need)) {
-			std::fprintf(stderr, "doppel-host: %s is required (see --help)\n", need);
-			return 2;
-		}
-	const bool quiet = args.has("--quiet");
+	const bool quiet = o.quiet;
 	try {
 		const solve::MarkerSet set =
 			io::loadMarkerSet(args.str("--markerset", cli::dataPath("markersets/booth13.json")));
 		std::vector<control::Impact> hits;
 		if (args.has("--hits"))
 			hits = control::loadHits(args.str("--hits", ""));
-		solve::SequenceOptions so;
-		so.calibrationSeconds = calibSeconds;
-		so.calibration.prior.stature = height;
-		const Solved in = solveInput(args.str("--input", ""), set, so, seconds, noiseMm,
-					     static_cast<uint64_t>(seed));
-		if (!quiet)
-			std::fprintf(stderr, "doppel-host: %s\n", in.summary.c_str());
-		control::MotionLibrary lib;
-		std::unique_ptr<control::MotionClip> boxing;
+		app::SessionConfig cfg;
+		cfg.sequence.calibrationSeconds = calibSeconds;
+		cfg.sequence.calibration.prior.stature = height;
+		cfg.controller.rate = rate;
+		cfg.controller.playerRecovery = !args.has("--no-player-recovery");
+		cfg.opponent.seed = static_cast<uint64_t>(seed);
+		cfg.hitsFromFirstFrame = udp;
+		cfg.opponentSide = side;
+
+		// The live socket first: a bad address fails before the library loads.
+		std::unique_ptr<io::UdpReceiver> rx;
+		std::vector<solve::MarkerFrame> frames;
+		if (udp) {
+			const std::string addr = o.input.substr(6);
+			auto ep = io::parseEndpoint(addr);
+			if (!ep || ep->port == 0)
+				throw io::InputError("--input: '" + o.input + "': expected udp://A.B.C.D:PORT");
+			rx = std::make_unique<io::UdpReceiver>(addr.substr(0, addr.find(':')), ep->port,
+							       receiverOptions(args.str("--allow", "127.0.0.1"), set));
+		} else {
+			frames = offlineFrames(o.input, set, args, seconds, noiseMm, static_cast<uint64_t>(seed));
+		}
+
+		app::SessionLibrary lib;
 		const std::string motions = args.str("--motions", cli::dataPath("motions"));
-		loadLibrary(motions, args.str("--reactions", ""), lib, boxing, !args.has("--no-opponent"), quiet);
-		if (!args.has("--no-walk"))
-			lib.walk = control::loadWalkMotion(motions + "/cmu", cli::dataPath("jointmaps/cmu.json"),
-							   in.skeleton);
+		loadLibrary(motions, args.str("--reactions", ""), lib.motions, lib.opponentClip, !args.has("--no-opponent"),
+			    quiet);
+		if (!args.has("--no-walk")) {
+			const std::string cmu = motions + "/cmu", map = cli::dataPath("jointmaps/cmu.json");
+			lib.walkFor = [cmu, map](const model::Skeleton &s) { return control::loadWalkMotion(cmu, map, s); };
+			if (lib.opponentClip)
+				lib.opponentWalk = control::loadWalkMotion(cmu, map, lib.opponentClip->skeleton);
+		}
+		if (lib.opponentClip) // fails here, not when the controller starts
+			control::Opponent check(*lib.opponentClip, lib.opponentClip->skeleton, cfg.opponent);
+		app::HostSession session(set, cfg, std::move(lib), std::move(hits));
+		session.setNotes(app::keyHelpNotes());
+		StepOutputs outs(o);
 
-		control::ControllerOptions co;
-		co.rate = rate;
-		co.playerRecovery = !args.has("--no-player-recovery");
-		control::AvatarController avatar(in.skeleton, lib, co);
-		control::InputBuffer buffer;
-		size_t next = 0;
-		auto feed = [&](double until) {
-			while (next < in.t.size() && in.t[next] <= until + 1e-9) {
-				buffer.push(in.t[next], in.postures[next]);
-				++next;
-			}
-		};
-		const double t0 = in.t.front(), t1 = in.t.back();
-		feed(t0);
-		avatar.reset(t0, buffer.sample(t0));
-		std::unique_ptr<control::Opponent> opponent;
-		std::unique_ptr<walk::WalkMotion> opponentWalk;
-		if (boxing) {
-			if (!args.has("--no-walk"))
-				opponentWalk = control::loadWalkMotion(motions + "/cmu", cli::dataPath("jointmaps/cmu.json"),
-								       boxing->skeleton);
-			control::OpponentOptions oo;
-			oo.seed = static_cast<uint64_t>(seed);
-			oo.start = model::Vec3(0.0, 0.0, in.postures.front().rootPosition.z + 2.5);
+		std::unique_ptr<render::HeadlessRenderer> renderer;
+		std::unique_ptr<PictureOutputs> pics;
+		if (o.headless && o.pictures()) {
+			renderer = std::make_unique<render::HeadlessRenderer>(o.width, o.height);
+			pics = std::make_unique<PictureOutputs>(o, *renderer);
+		}
+		app::BoxMonitor monitor;
+		const auto wall0 = std::chrono::steady_clock::now();
+		uint64_t inDropped = 0, outDropped = 0, skipped = 0;
+		if (o.headless && !udp) {
+			runLockstep(session, frames, o.input, outs, pics.get(), o);
+		} else {
+			Pipeline p(o.headless ? 8 : 1);
+			StepLoopOptions so;
+			so.endWithInput = o.headless;
+			so.live = udp;
+			so.picturePeriod = o.headless ? 1.0 / o.fps : 0.0;
+			so.maxHold = o.headless ? 0.25 : 0.0;
+			std::thread input;
+			if (udp)
+				input = std::thread(receiveLoop, std::ref(p), std::ref(*rx), std::cref(set), o.idleMs, o.headless);
+			else
+				input = std::thread(replayLoop, std::ref(p), std::cref(frames));
+			std::thread stepper(stepLoop, std::ref(p), std::ref(session), std::ref(outs), std::ref(monitor),
+					    std::cref(so), std::cref(o.input));
 			try {
-				opponent = std::make_unique<control::Opponent>(*boxing, boxing->skeleton, oo,
-									       opponentWalk.get());
-			} catch (const std::invalid_argument &e) {
-				throw io::InputError(boxing->name + ": " + e.what());
+				if (!o.headless)
+					runWindow(p, o);
+				else if (pics)
+					renderFrames(p, *pics, o);
+			} catch (...) {
+				p.stop = true;
+				p.in.close();
+				input.join();
+				stepper.join();
+				throw;
+			}
+			stepper.join();
+			p.stop = true;
+			input.join();
+			if (!p.error.empty())
+				throw io::InputError(p.error);
+			inDropped = p.in.dropped();
+			outDropped = p.out.dropped();
+			skipped = p.skippedTicks;
+			if (rx && !quiet) {
+				const io::ReceiverStats st = rx->core().stats();
+				std::fprintf(stderr,
+					     "doppel-host: received %llu frames, %llu lost, %llu late, %llu duplicates, %llu bad, "
+					     "%llu rejected, %llu overflow; box-to-host latency p50 %.2f ms p99 %.2f ms\n",
+					     (unsigned long long)st.frames, (unsigned long long)st.lost,
+					     (unsigned long long)st.late, (unsigned long long)st.duplicates,
+					     (unsigned long long)st.badPackets, (unsigned long long)st.rejectedSource,
+					     (unsigned long long)st.overflow, st.latencyP50Ms, st.latencyP99Ms);
+				if (!st.lastError.empty())
+					std::fprintf(stderr, "doppel-host: last receive error: %s\n", st.lastError.c_str());
 			}
 		}
-		// The render hook: fed every step's avatar (and opponent) state.
-		std::function<void(const control::AvatarStatus &, const control::Opponent *)> render;
-
-		AtomicOut log(args.str("--log-json", ""));
-		size_t nextHit = 0;
-		int applied = 0;
-		std::optional<control::Impact> opponentHit;
-		const long steps = std::lround(std::floor((t1 - t0) / avatar.dt() + 1e-9));
-		for (long i = 0; i < steps; ++i) {
-			const double t = avatar.nextTime();
-			while (nextHit < hits.size() && hits[nextHit].t <= t + 1e-9) {
-				avatar.impact(hits[nextHit++]);
-				++applied;
-			}
-			if (opponentHit) {
-				avatar.impact(*opponentHit);
-				++applied;
-				opponentHit.reset();
-			}
-			feed(t);
-			const control::AvatarStatus &s =
-				avatar.step(buffer.sample(t), next > 0 ? &in.confidence[next - 1] : nullptr);
-			if (opponent)
-				opponentHit = opponent->step(t, avatar.dt(), avatar.skeleton(), s.pose);
-			if (render)
-				render(s, opponent.get());
-			log.write(logLine(s, lib, opponent.get(), applied));
+		const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+		if (pics)
+			pics->finish();
+		if (!session.started())
+			throw io::InputError(o.input + ": the controller never started (no frame shows the pelvis)");
+		outs.commit(session);
+		if (!quiet) {
+			if (session.calibrated())
+				std::fprintf(stderr, "doppel-host: %s\n", session.calibrationReport().summary().c_str());
+			printEvents(session);
+			std::fprintf(stderr, "doppel-host: %ld steps at %.0f Hz, %d impacts, %zu reaction clips%s%s\n",
+				     outs.steps(), rate, session.impactsApplied(), session.library().reactions.size(),
+				     o.logJson.empty() ? "" : " -> ", o.logJson.c_str());
+			if (!(o.headless && !udp))
+				std::fprintf(stderr,
+					     "doppel-host: hand-off: %llu marker frames dropped before the step thread, "
+					     "%llu pictures dropped before the renderer, %llu step ticks skipped\n",
+					     (unsigned long long)inDropped, (unsigned long long)outDropped,
+					     (unsigned long long)skipped);
+			if (pics)
+				std::fprintf(stderr,
+					     "doppel-host: rendered %ld frames at %dx%d: %.1f frames/s drawing and reading back "
+					     "(%.1f s wall in all; %s)\n",
+					     pics->count(), o.width, o.height,
+					     pics->renderSeconds() > 0 ? double(pics->count()) / pics->renderSeconds() : 0.0,
+					     wall, renderer->description().c_str());
+			if (pics)
+				for (const std::string &w : pics->written())
+					std::fprintf(stderr, "doppel-host: wrote %s\n", w.c_str());
 		}
-		log.commit();
-		if (!quiet)
-			std::fprintf(stderr, "doppel-host: %ld steps at %.0f Hz, %d impacts, %zu reaction clips -> %s\n",
-				     steps, rate, applied, lib.reactions.size(), args.str("--log-json", "").c_str());
 	} catch (const io::InputError &e) {
+		std::fprintf(stderr, "doppel-host: %s\n", e.what());
+		return 1;
+	} catch (const render::RenderError &e) {
 		std::fprintf(stderr, "doppel-host: %s\n", e.what());
 		return 1;
 	} catch (const std::invalid_argument &e) {

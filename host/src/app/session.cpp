@@ -117,7 +117,10 @@ void HostSession::start()
 	feed(t0);
 	lastTarget_ = buffer_.sample(t0);
 	avatar_->reset(t0, lastTarget_);
-	cfg_.opponent.start = model::Vec3(0.0, 0.0, firstZ + cfg_.opponentDistance);
+	cfg_.opponent.start = model::Vec3(-cfg_.opponentSide, 0.0, firstZ + cfg_.opponentDistance);
+	if (cfg_.hitsFromFirstFrame)
+		for (control::Impact &h : hits_)
+			h.t += firstT_;
 	makeOpponent();
 }
 
@@ -223,7 +226,7 @@ const control::AvatarStatus &HostSession::step()
 		lastHit_ = i;
 		lastHitT_ = t;
 		char b[96];
-		std::snprintf(b, sizeof b, "%s %.0f N s (%s)", std::string(model::segmentName(i.segment)).c_str(),
+		std::snprintf(b, sizeof b, "%s %.1f N s (%s)", std::string(model::segmentName(i.segment)).c_str(),
 			      i.impulse, source);
 		event(t, "hit", b);
 	};

@@ -43,9 +43,13 @@ struct SessionConfig {
 	control::ControllerOptions controller{}; // rate, gains, ...
 	control::OpponentOptions opponent{};    // seed etc.; start is set at the controller's start
 	double opponentDistance = 2.5;          // m in front (+Z) of the first solved pelvis
+	double opponentSide = 0.0;              // m to the avatar's right (-X) of that
 	double testHitImpulse = 45.0;           // N s, Action::kTestHit
 	double bigHitImpulse = 110.0;           // N s, Action::kBigHit
 	double shove = 0.3;                     // m per opponent shove
+	// Scripted hit times count from the first input frame (a live stream's
+	// clock is the box's) instead of being times of the input's clock.
+	bool hitsFromFirstFrame = false;
 };
 
 // What the session plays besides the input. The session owns it.

@@ -101,9 +101,9 @@ const char *kUsage =
 	"  --reactions FILE     reaction index from build-db (default DIR/reactions/index.json\n"
 	"                       if present, else every reactions/*.bvh with its sidecar)\n"
 	"  --no-opponent        no opponent\n"
-	"  --opponent-side M    the opponent starts 2.5 m in front of the avatar and M to\n"
-	"                       its right (default 0.5: the camera behind the avatar sees\n"
-	"                       it past the shoulder; 0: straight ahead, as before)\n"
+	"  --opponent-distance M  the opponent starts M in front of the avatar (default 2.5)\n"
+	"  --opponent-side M    ... and M to its right (default 0.5: the camera behind the\n"
+	"                       avatar sees it past the shoulder; 0: straight ahead, as before)\n"
 	"  --no-walk            no walking in place (the walking motion is built from\n"
 	"                       DIR/cmu/16_47, 08_04, 132_17, 16_27, 16_20, 09_01, 16_36)\n"
 	"  --no-player-recovery the player's step never turns a fall into a recovery\n"
@@ -731,7 +731,7 @@ int main(int argc, char **argv)
 	cli::Args args(argc, argv,
 		       {"--markerset", "--input", "--hits", "--seed", "--log-json", "--seconds", "--noise-mm",
 			"--calib-seconds", "--height", "--rate", "--motions", "--reactions", "--allow", "--idle-ms",
-			"--jointmap", "--opponent-side", "--frames", "--fps", "--screenshot", "--screenshot-every", "--video", "--strip",
+			"--jointmap", "--opponent-side", "--opponent-distance", "--frames", "--fps", "--screenshot", "--screenshot-every", "--video", "--strip",
 			"--record-bvh", "--size", "--view", "--overlays", "--msaa"},
 		       {"--headless", "--no-opponent", "--no-player-recovery", "--no-walk", "--quiet", "--no-hud"});
 	if (args.help()) {
@@ -745,6 +745,7 @@ int main(int argc, char **argv)
 	const double height = args.num("--height", 1.70, 1.0, 2.3);
 	const double rate = args.num("--rate", 100.0, 100.0, 1000.0);
 	const double side = args.num("--opponent-side", 0.5, -3.0, 3.0);
+	const double distance = args.num("--opponent-distance", 2.5, 0.5, 20.0);
 	Options o;
 	o.fps = args.num("--fps", 30.0, 1.0, 240.0);
 	o.frames = std::lround(args.num("--frames", 0.0, 1.0, 1e7));
@@ -839,6 +840,7 @@ int main(int argc, char **argv)
 		cfg.opponent.seed = static_cast<uint64_t>(seed);
 		cfg.hitsFromFirstFrame = udp;
 		cfg.opponentSide = side;
+		cfg.opponentDistance = distance;
 
 		// The live socket first: a bad address fails before the library loads.
 		std::unique_ptr<io::UdpReceiver> rx;

@@ -24,7 +24,7 @@ static const struct config_key keys[] = {
 	  "what the cameras send: whole images or thresholded stripes", F(camera_payload), 0 },
 	{ "camera.source", CONFIG_STRING, "", 0, CONFIG_STR_MAX - 1, NULL,
 	  "images: the frame folder (DIR/camN/NNNNNN.pgm); replay: the recording", F(camera_source), 0 },
-	{ "camera.script", CONFIG_ENUM, "perform", 0, 0, "perform|idle|punches|walk|turn|dodge|step",
+	{ "camera.script", CONFIG_ENUM, "perform", 0, 0, "perform|idle|punches|walk|turn|dodge|step|demo",
 	  "sim: the performer's script", F(camera_script), 0 },
 	{ "camera.cadence_hz", CONFIG_DOUBLE, "1.8", 0.5, 3.0, NULL, "sim: steps per second of the walk script",
 	  F(camera_cadence_hz), 0 },

@@ -229,8 +229,74 @@ static void pose_step(double t, struct pose *q)
 	}
 }
 
+static double lerp(double a, double b, double w)
+{
+	return a + (b - a) * w;
+}
+
+static void pose_blend(const struct pose *a, const struct pose *b, double w, struct pose *q)
+{
+	q->yaw = lerp(a->yaw, b->yaw, w);
+	q->pitch_p = lerp(a->pitch_p, b->pitch_p, w);
+	q->yaw_c = lerp(a->yaw_c, b->yaw_c, w);
+	q->pitch_c = lerp(a->pitch_c, b->pitch_c, w);
+	q->yaw_h = lerp(a->yaw_h, b->yaw_h, w);
+	q->pitch_h = lerp(a->pitch_h, b->pitch_h, w);
+	q->crossing = lerp(a->crossing, b->crossing, w);
+	for (int k = 0; k < 3; k++) {
+		q->pelvis[k] = lerp(a->pelvis[k], b->pelvis[k], w);
+		for (int s = 0; s < 2; s++) {
+			q->hand[s][k] = lerp(a->hand[s][k], b->hand[s][k], w);
+			q->foot[s][k] = lerp(a->foot[s][k], b->foot[s][k], w);
+		}
+	}
+}
+
+/* The demo's 13 s, repeating: stand still (0-3 s: the host's quick-start
+ * calibration takes the first 2 s), walk in place at 1.8 steps/s (3-8 s),
+ * punch (8-11.5 s), stand (11.5-13 s); 0.4 s blends between the parts. */
+#define DEMO_PERIOD 13.0
+static void demo_part(int part, double t, struct pose *q)
+{
+	switch (part) {
+	case 1: pose_punches(t, q); break;
+	case 2: pose_walk(t, 1.8, q); break;
+	default:
+		/* Standing as idle, in a slightly staggered stance: with the feet
+		 * side by side the labeller loses the left foot behind its leg. */
+		pose_idle(t, q);
+		set3(q->foot[0], 0.15, 0.07, 0.18);
+		set3(q->foot[1], -0.13, 0.07, 0.0);
+		break;
+	}
+}
+
+static void pose_demo(double t, struct pose *q)
+{
+	static const double starts[4] = { 0.0, 3.0, 8.0, 11.5 };
+	static const int parts[4] = { 0, 2, 1, 0 };
+	const double half = 0.2;
+	double u = fmod(t, DEMO_PERIOD);
+	int i = 3;
+	while (i > 0 && u < starts[i])
+		i--;
+	demo_part(parts[i], u, q);
+	/* Blend across the nearest boundary (the loop's own start stays still:
+	 * idle on both sides). */
+	for (int b = 1; b < 4; b++) {
+		double d = u - starts[b];
+		if (d > -half && d < half) {
+			struct pose before, after;
+			double w = (d + half) / (2 * half);
+			demo_part(parts[b - 1], u, &before);
+			demo_part(parts[b], u, &after);
+			pose_blend(&before, &after, w * w * (3 - 2 * w), q);
+		}
+	}
+}
+
 static const char *const script_names[PERFORMER_SCRIPT_COUNT] = {
-	"perform", "idle", "punches", "walk", "turn", "dodge", "step",
+	"perform", "idle", "punches", "walk", "turn", "dodge", "step", "demo",
 };
 
 int performer_script_find(const char *name)
@@ -248,7 +314,7 @@ const char *performer_script_name(int script)
 
 const char *performer_script_names(void)
 {
-	return "perform, idle, punches, walk, turn, dodge, step";
+	return "perform, idle, punches, walk, turn, dodge, step, demo";
 }
 
 int performer_eval(const struct markerset *ms, double t, double peak, struct performer_frame *f)
@@ -287,6 +353,7 @@ int performer_eval_script(const struct markerset *ms, int script, double cadence
 	case PERFORMER_TURN: pose_turn(t, &q); break;
 	case PERFORMER_DODGE: pose_dodge(t, &q); break;
 	case PERFORMER_STEP: pose_step(t, &q); break;
+	case PERFORMER_DEMO: pose_demo(t, &q); break;
 	default: return -EINVAL;
 	}
 	memset(f, 0, sizeof(*f));

@@ -46,6 +46,7 @@ enum performer_script {
 	PERFORMER_TURN,        /* turning on the spot to +-80 degrees, 8 s period */
 	PERFORMER_DODGE,       /* a sideways duck every 3 s, alternating sides */
 	PERFORMER_STEP,        /* stepping around a 0.6 x 0.5 m loop in 10 s */
+	PERFORMER_DEMO,        /* scripts/demo's 13 s: stand 3 s, walk in place 5 s, punch 3.5 s, stand 1.5 s */
 	PERFORMER_SCRIPT_COUNT
 };
 

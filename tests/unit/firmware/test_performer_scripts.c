@@ -76,6 +76,9 @@ int main(void)
 		case PERFORMER_STEP:
 			CHECK(px[1] - px[0] > 0.45, "step travels %.2f m", px[1] - px[0]);
 			break;
+		case PERFORMER_DEMO:
+			CHECK(hz[1] - hz[0] > 0.3, "demo punches reach forward %.2f m", hz[1] - hz[0]);
+			break;
 		}
 	}
 	/* The walk's cadence: the left foot lifts once per two steps. */
@@ -92,6 +95,26 @@ int main(void)
 		double want = cadences[i] / 2 * 20.0;
 		CHECK(fabs(lifts - want) <= 1.0, "walk at %.1f steps/s: %d left-foot lifts in 20 s, want %.0f", cadences[i], lifts,
 		      want);
+	}
+	/* The demo: still for its first 2 s (the host calibrates there), then
+	 * the left foot lifts only in its walking part (3-8 s), about 4.5 times. */
+	{
+		double still = 0;
+		int lifts = 0, up = 0, early = 0;
+		struct performer_frame f0, f;
+		performer_eval_script(&ms, PERFORMER_DEMO, 1.8, 0.0, 200, &f0);
+		for (double t = 0; t < 13.0; t += 0.005) {
+			performer_eval_script(&ms, PERFORMER_DEMO, 1.8, t, 200, &f);
+			if (t < 2.0)
+				for (int k = 0; k < 3; k++)
+					still = fmax(still, fabs(f.markers[lh].p[k] - f0.markers[lh].p[k]));
+			int now_up = f.markers[lf].p[1] > 0.12;
+			lifts += now_up && !up;
+			early += now_up && !up && (t < 2.8 || t > 8.2);
+			up = now_up;
+		}
+		CHECK(still < 0.05, "demo: the hand stays within 5 cm for the first 2 s (%.3f m)", still);
+		CHECK(lifts >= 3 && lifts <= 5 && early == 0, "demo: %d left-foot lifts, %d outside the walk", lifts, early);
 	}
 	struct performer_frame f;
 	CHECK(performer_eval_script(&ms, PERFORMER_WALK, 0, 1.0, 200, &f) == -EINVAL, "cadence 0 refused");

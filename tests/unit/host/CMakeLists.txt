@@ -49,3 +49,10 @@ else()
 endif()
 set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+# app/: doppel-host's session, hand-off, clock, keys and box panel; headless
+# screenshots of the session and of the doppel-host binary.
+doppel_add_gtest(host_app_test SOURCES app_test.cpp
+  LIBS doppel::app doppel::control_files doppel::fake doppel::render glfw LABELS host)
+target_compile_definitions(host_app_test PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  DOPPEL_HOST_BINARY="$<TARGET_FILE:doppel-host>")
+add_dependencies(host_app_test doppel-host)

@@ -19,8 +19,16 @@ run() { # log, extra options...: a headless run on the idle performer
 
 check "doppel-host --help" sh -c "'$host' --help | grep -q usage"
 check "doppel-host build-db --help" sh -c "'$host' build-db --help | grep -q build-db"
-check_error "no --headless" 2 "run with --headless" "$host" --input fake:idle --log-json "$tmp/x.jsonl"
+check_error "no --headless and no display" 2 "run with --headless" env -u DISPLAY -u WAYLAND_DISPLAY "$host" --input fake:idle --log-json "$tmp/x.jsonl"
 check_error "no --log-json" 2 "--log-json is required" "$host" --headless --input fake:idle
+check_error "no --input" 2 "--input is required" "$host" --headless --log-json "$tmp/x.jsonl"
+check_error "bad --size" 2 "--size: '12x9000'" "$host" --headless --input fake:idle --screenshot "$tmp/x.png" --size 12x9000
+check_error "odd size for --video" 2 "even" "$host" --headless --input fake:idle --video "$tmp/x.mp4" --size 641x360
+check_error "--screenshot-every alone" 2 "--screenshot-every needs" "$host" --headless --input fake:idle --log-json "$tmp/x.jsonl" --screenshot-every 5
+check_error "bad overlay" 2 "--overlays: 'xcom'" "$host" --headless --input fake:idle --screenshot "$tmp/x.png" --overlays balance,xcom
+check_error "two outputs, one file" 2 "named by two outputs" "$host" --headless --input fake:idle --log-json "$tmp/x.jsonl" --record-bvh "$tmp/x.jsonl"
+check_error "bad udp address" 1 "expected udp://A.B.C.D:PORT" "$host" --headless --input udp://localhost --log-json "$tmp/x.jsonl"
+check_error "bad --allow" 1 "--allow: 'nowhere'" "$host" --headless --input udp://127.0.0.1:45999 --allow nowhere --log-json "$tmp/x.jsonl"
 check_error "unknown option" 2 "--bogus: unknown option" "$host" --headless --bogus
 check_error "bad seed" 2 "--seed" "$host" --headless --input fake:idle --log-json "$tmp/x.jsonl" --seed x
 check_error "bad rate" 2 "--rate" "$host" --headless --input fake:idle --log-json "$tmp/x.jsonl" --rate 50
@@ -75,6 +83,21 @@ h3=$(sha256sum <"$tmp/d3.jsonl" | cut -d' ' -f1)
 [ "$h1" != "$h3" ] && echo "ok   another seed, another log" || { echo "FAIL seed 4 gave the same log"; fail=1; }
 check "one log line per 10 ms step" sh -c "[ \$(wc -l <'$tmp/d1.jsonl') = 799 ]"
 check "log fields" sh -c "head -1 '$tmp/d1.jsonl' | grep -q '\"walk\":{\"state\":\"none\",\"speed\":0.0000,\"turn\":0.0000' && head -1 '$tmp/d1.jsonl' | grep -q '\"balance\":{\"xcom\":\\[' && head -1 '$tmp/d1.jsonl' | grep -q '\"input_segments\":{\"pelvis\":'"
+
+# Other inputs and outputs: a BVH clip through marker synthesis, the avatar's
+# motion as BVH (atomic: nothing left behind by a failed run).
+check "BVH input, --record-bvh" "$host" --headless --quiet --input data/motions/cmu/16_47.bvh --no-opponent --log-json "$tmp/b.jsonl" --record-bvh "$tmp/b.bvh"
+check "... the recorded BVH has a hierarchy and frames" sh -c "head -1 '$tmp/b.bvh' | grep -q HIERARCHY && grep -q '^Frames: [1-9]' '$tmp/b.bvh'"
+check_error "record into a missing folder" 1 "cannot create file" "$host" --headless --quiet --input fake:idle --seconds 3 --record-bvh "$tmp/no/dir/x.bvh"
+[ -z "$(ls "$tmp" | grep 'tmp-')" ] && echo "ok   no temporary files left" || { echo "FAIL temporary files left"; fail=1; }
+# Live: doppel-fake streams over loopback UDP to the host, which logs it.
+port=$((43000 + $$ % 2000))
+"$host" --headless --quiet --input "udp://127.0.0.1:$port" --idle-ms 800 --no-opponent --log-json "$tmp/u.jsonl" 2>"$tmp/u.err" &
+hpid=$!
+sleep 0.5
+"$bin/doppel-fake" --performer idle --seconds 3 --udp "127.0.0.1:$port" --realtime >/dev/null 2>&1
+if wait $hpid && [ "$(wc -l <"$tmp/u.jsonl")" -gt 250 ]; then echo "ok   udp input logged $(wc -l <"$tmp/u.jsonl") steps"
+else echo "FAIL udp input: $(cat "$tmp/u.err")"; fail=1; fi
 
 # Walking in place moves the avatar through the world.
 check "walk in place" "$host" --headless --input fake:walk --seconds 6 --no-opponent --quiet --log-json "$tmp/w.jsonl"

@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -130,6 +131,11 @@ const char *kUsage =
 	"  --out FILE           index to write (default: index.json beside the first clip)\n"
 	"\n"
 	"Window keys:\n";
+
+// SIGINT / SIGTERM: end the run as if the input had ended (outputs are
+// still written).
+std::atomic<bool> gInterrupted{false};
+extern "C" void onSignal(int) { gInterrupted = true; }
 
 std::string helpText()
 {
@@ -495,7 +501,7 @@ void receiveLoop(Pipeline &p, io::UdpReceiver &rx, const solve::MarkerSet &set, 
 		auto push = [&](io::ReceivedFrame &f) {
 			p.in.push(InFrame{io::toMarkerFrame(*f.frame, set), f.arrivalNs, app::cameraReport(*f.frame), true});
 		};
-		while (!p.stop) {
+		while (!p.stop && !gInterrupted) {
 			const int n = rx.poll(20);
 			const int64_t now = io::monotonicNs();
 			if (n > 0) {
@@ -531,7 +537,7 @@ void replayLoop(Pipeline &p, const std::vector<solve::MarkerFrame> &frames)
 		const int64_t due = start + static_cast<int64_t>((f.t - t0) * 1e9);
 		for (int64_t now = io::monotonicNs(); now < due && !p.stop; now = io::monotonicNs())
 			std::this_thread::sleep_for(std::chrono::nanoseconds(std::min<int64_t>(due - now, 50000000)));
-		if (p.stop)
+		if (p.stop || gInterrupted)
 			break;
 		p.in.push(InFrame{f, io::monotonicNs(), {}, false});
 	}
@@ -635,6 +641,8 @@ int runWindow(Pipeline &p, const Options &o)
 	auto last = std::chrono::steady_clock::now();
 	while (!win->shouldClose() && !p.stop) {
 		win->pollEvents();
+		if (gInterrupted)
+			win->requestClose();
 		for (const render::KeyPress &k : win->takeKeys()) {
 			const app::Action a = app::actionForKey(k.key, k.mods);
 			if (a == app::Action::kQuit)
@@ -709,7 +717,7 @@ void runLockstep(app::HostSession &s, const std::vector<solve::MarkerFrame> &fra
 	cam.setMode(o.mode);
 	cam.setAspect(double(o.width) / double(o.height));
 	double nextPicture = t0, prev = t0;
-	for (long i = 0; i < steps; ++i) {
+	for (long i = 0; i < steps && !gInterrupted; ++i) {
 		s.step();
 		outs.step(s);
 		if (pics && s.time() >= nextPicture - 1e-9) {
@@ -826,6 +834,8 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	const bool quiet = o.quiet;
+	std::signal(SIGINT, onSignal);
+	std::signal(SIGTERM, onSignal);
 	try {
 		const solve::MarkerSet set =
 			io::loadMarkerSet(args.str("--markerset", cli::dataPath("markersets/booth13.json")));

@@ -56,3 +56,7 @@ doppel_add_gtest(host_app_test SOURCES app_test.cpp
 target_compile_definitions(host_app_test PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   DOPPEL_HOST_BINARY="$<TARGET_FILE:doppel-host>")
 add_dependencies(host_app_test doppel-host)
+add_test(NAME host_app_window_test
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/app_window_test.sh $<TARGET_FILE_DIR:doppel-host>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_app_window_test PROPERTIES TIMEOUT 60 LABELS host SKIP_RETURN_CODE 77)

@@ -94,7 +94,8 @@ const char *kUsage =
 	"  --height M           prior stature (default 1.70)\n"
 	"Control:\n"
 	"  --hits FILE          scripted hits, JSONL {\"t\",\"segment\",\"direction\",\"impulse\"}\n"
-	"                       (t on the input's clock: seconds of the file, or of the box)\n"
+	"                       (t: seconds on the input file's clock; for udp:// input,\n"
+	"                       seconds from the first frame received)\n"
 	"  --seed N             opponent's random choices and fake marker noise (default 1)\n"
 	"  --rate HZ            controller rate, 100 .. 1000 (default 100)\n"
 	"  --motions DIR        motion library folder (default data/motions): cmu/13_18.bvh\n"
@@ -595,8 +596,11 @@ void stepLoop(Pipeline &p, app::HostSession &s, StepOutputs &outs, app::BoxMonit
 				if (!s.started())
 					throw io::InputError(input + (haveFrame ? ": no frame shows the pelvis" : ": no marker frames received"));
 			}
-			if (!haveFrame)
+			if (!haveFrame) {
+				if (o.picturePeriod <= 0.0) // the window: "waiting for marker frames"
+					publish(0.0);
 				continue;
+			}
 			const int64_t now = io::monotonicNs();
 			// Past the newest frame the input is held; headless runs hold it
 			// at most maxHold (a stream that ended is not stepped on).

@@ -148,3 +148,8 @@ doppel_add_library(app
   PRIVATE_LIBS glfw)
 find_package(Threads REQUIRED)
 target_link_libraries(doppel-host PRIVATE doppel::app doppel::render glfw Threads::Threads)
+doppel_add_benchmark(bench_app SOURCES bench/bench_app.cpp
+  LIBS doppel::app doppel::control_files doppel::fake doppel::render)
+if(TARGET bench_app)
+  target_compile_definitions(bench_app PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()

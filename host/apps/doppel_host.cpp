@@ -390,15 +390,22 @@ public:
 		else
 			stripEvery_ = o_.every;
 	}
-	// Render one frame. Returns false once --frames frames are done.
-	bool add(const render::Frame &f)
+	// Render one frame of input time t. Returns false once --frames frames
+	// are done. The video keeps the input's timeline: a picture dropped
+	// before the renderer is filled in by repeating the next one.
+	bool add(const render::Frame &f, double t)
 	{
-		const auto t0 = std::chrono::steady_clock::now();
+		const auto c0 = std::chrono::steady_clock::now();
 		r_.render(f, img_);
-		renderSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+		renderSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
 		++count_;
-		if (video_)
-			video_->write(img_);
+		if (count_ == 1)
+			t0_ = t;
+		if (video_) {
+			const long due = std::lround((t - t0_) * o_.fps) + 1;
+			for (long n = std::max(1L, due - video_->frames()); n > 0; --n)
+				video_->write(img_);
+		}
 		if (o_.every > 0 && count_ % o_.every == 0 && !o_.screenshot.empty())
 			writeShot(numbered(count_));
 		if (!o_.strip.empty() && (count_ - 1) % stripEvery_ == 0) {
@@ -421,6 +428,7 @@ public:
 			video_->finish();
 	}
 	long count() const { return count_; }
+	int videoFrames() const { return video_ ? video_->frames() : 0; }
 	double renderSeconds() const { return renderSeconds_; }
 	const std::vector<std::string> &written() const { return written_; }
 
@@ -445,6 +453,7 @@ private:
 	std::vector<std::string> written_;
 	int stripEvery_ = 30;
 	long count_ = 0;
+	double t0_ = 0.0;
 	double renderSeconds_ = 0.0;
 };
 
@@ -693,7 +702,7 @@ void renderFrames(Pipeline &p, PictureOutputs &pics, const Options &o)
 		const double dt = first ? 0.0 : f->t - prev;
 		first = false;
 		prev = f->t;
-		if (!pics.add(viewed(*f, cam, o.view, dt))) {
+		if (!pics.add(viewed(*f, cam, o.view, dt), f->t)) {
 			p.stop = true;
 			break;
 		}
@@ -725,7 +734,7 @@ void runLockstep(app::HostSession &s, const std::vector<solve::MarkerFrame> &fra
 		s.step();
 		outs.step(s);
 		if (pics && s.time() >= nextPicture - 1e-9) {
-			const bool more = pics->add(viewed(OutFrame{s.frame(), s.time()}, cam, o.view, s.time() - prev));
+			const bool more = pics->add(viewed(OutFrame{s.frame(), s.time()}, cam, o.view, s.time() - prev), s.time());
 			prev = s.time();
 			nextPicture += 1.0 / o.fps;
 			if (!more)
@@ -970,6 +979,9 @@ int main(int argc, char **argv)
 					     pics->count(), o.width, o.height,
 					     pics->renderSeconds() > 0 ? double(pics->count()) / pics->renderSeconds() : 0.0,
 					     wall, renderer->description().c_str());
+			if (pics && !o.video.empty())
+				std::fprintf(stderr, "doppel-host: wrote %s: %d frames at %.3g fps\n", o.video.c_str(),
+					     pics->videoFrames(), o.fps);
 			if (pics)
 				for (const std::string &w : pics->written())
 					std::fprintf(stderr, "doppel-host: wrote %s\n", w.c_str());

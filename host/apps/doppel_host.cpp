@@ -855,6 +855,15 @@ int main(int argc, char **argv)
 		std::vector<control::Impact> hits;
 		if (args.has("--hits"))
 			hits = control::loadHits(args.str("--hits", ""));
+		// Pictures are written at the end: a missing folder fails now, not
+		// after the run.
+		for (const std::string *f : {&o.screenshot, &o.strip})
+			if (!f->empty()) {
+				const fs::path dir = fs::path(*f).parent_path();
+				std::error_code ec;
+				if (!fs::is_directory(dir.empty() ? fs::path(".") : dir, ec))
+					throw io::InputError(*f + ": cannot create file: no folder " + dir.string());
+			}
 		app::SessionConfig cfg;
 		cfg.sequence.calibrationSeconds = calibSeconds;
 		cfg.sequence.calibration.prior.stature = height;

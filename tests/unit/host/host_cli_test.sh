@@ -88,6 +88,7 @@ check "log fields" sh -c "head -1 '$tmp/d1.jsonl' | grep -q '\"walk\":{\"state\"
 # motion as BVH (atomic: nothing left behind by a failed run).
 check "BVH input, --record-bvh" "$host" --headless --quiet --input data/motions/cmu/16_47.bvh --no-opponent --log-json "$tmp/b.jsonl" --record-bvh "$tmp/b.bvh"
 check "... the recorded BVH has a hierarchy and frames" sh -c "head -1 '$tmp/b.bvh' | grep -q HIERARCHY && grep -q '^Frames: [1-9]' '$tmp/b.bvh'"
+check_error "screenshot into a missing folder" 1 "cannot create file: no folder" "$host" --headless --quiet --input fake:idle --seconds 3 --screenshot "$tmp/no/dir/x.png"
 check_error "record into a missing folder" 1 "cannot create file" "$host" --headless --quiet --input fake:idle --seconds 3 --record-bvh "$tmp/no/dir/x.bvh"
 [ -z "$(ls "$tmp" | grep 'tmp-')" ] && echo "ok   no temporary files left" || { echo "FAIL temporary files left"; fail=1; }
 # Live: doppel-fake streams over loopback UDP to the host, which logs it.

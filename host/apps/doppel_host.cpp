@@ -618,7 +618,7 @@ void stepLoop(Pipeline &p, app::HostSession &s, StepOutputs &outs, app::BoxMonit
 				horizon = std::min(horizon, lastT + o.maxHold);
 			if (inputDone && o.endWithInput)
 				horizon = s.lastSolvedTime();
-			int n = s.advance(horizon, [&] {
+			s.advance(horizon, [&] {
 				outs.step(s);
 				if (o.picturePeriod > 0.0 && s.time() >= nextPicture - 1e-9) {
 					publish(s.time());
@@ -630,7 +630,6 @@ void stepLoop(Pipeline &p, app::HostSession &s, StepOutputs &outs, app::BoxMonit
 				if (!s.started())
 					nextPicture = lastT + o.picturePeriod;
 			}
-			(void)n;
 			if (inputDone && o.endWithInput)
 				break;
 		}

@@ -550,3 +550,50 @@ TEST(AppScreenshot, TheDoppelHostBinaryDrawsBothCharacters)
 	EXPECT_GT(red, 800) << "opponent pixels";
 #endif
 }
+
+TEST(AppScreenshot, CalibrationPromptAndMarkerStripOnScreen)
+{
+	std::unique_ptr<render::HeadlessRenderer> r;
+	try {
+		r = std::make_unique<render::HeadlessRenderer>(640, 360);
+	} catch (const render::RenderError &e) {
+		GTEST_SKIP() << "no headless OpenGL 3.3 core context through EGL: " << e.what();
+	}
+	app::SessionConfig cfg;
+	app::HostSession s(markerSet(), cfg, library(false));
+	auto frames = performerFrames(fake::Script::kIdle, 1.0);
+	// lfoot hidden in the last frame: its cell must turn red.
+	const int lfoot = *markerSet().findLabel("lfoot");
+	auto &last = frames.back().markers;
+	last.erase(std::remove_if(last.begin(), last.end(), [&](const auto &m) { return m.marker == lfoot; }), last.end());
+	for (const auto &f : frames)
+		s.pushFrame(f);
+	ASSERT_FALSE(s.calibrated());
+	render::Frame f = s.frame();
+	render::FollowCamera cam;
+	cam.setAspect(640.0 / 360.0);
+	f.camera = cam.update(render::subjectOf(f.avatar, nullptr), 0.0);
+	render::HudLayout layout;
+	const render::Image img = r->render(f, &layout);
+	// Half the 2 s window has come: the bar is about half filled.
+	ASSERT_GT(layout.calibrationBar.w, 10.0f);
+	const auto &bar = layout.calibrationBar;
+	// The filled quarter and the empty one differ clearly; the two filled
+	// points (10 % and 40 %) look alike.
+	auto px = [&](float u) { return img.at(int(bar.x + u * bar.w), int(bar.y + bar.h / 2)); };
+	auto diff = [](const uint8_t *a, const uint8_t *b) {
+		return std::abs(a[0] - b[0]) + std::abs(a[1] - b[1]) + std::abs(a[2] - b[2]);
+	};
+	EXPECT_GT(diff(px(0.25f), px(0.75f)), 90);
+	EXPECT_LT(diff(px(0.10f), px(0.40f)), 30);
+	ASSERT_EQ(layout.markerCells.size(), 13u);
+	for (size_t k = 0; k < 13; ++k) {
+		const auto &c = layout.markerCells[k];
+		const uint8_t *p = img.at(int(c.x + 2), int(c.y + 2)); // a corner: the label is in the middle
+		const bool red = p[0] > 150 && p[1] < 100, green = p[1] > 150 && p[0] < 100;
+		if (int(k) == lfoot)
+			EXPECT_TRUE(red) << f.markers[k].label;
+		else
+			EXPECT_TRUE(green) << f.markers[k].label;
+	}
+}

@@ -194,8 +194,13 @@ void HostSession::apply(Action a)
 	case Action::kBigHit: keyHits_.push_back(frontHit(cfg_.bigHitImpulse)); break;
 	case Action::kReset: resetPending_ = true; break;
 	case Action::kOpponentPause:
-		if (opponent_)
+		if (opponent_) {
 			opponentPaused_ = !opponentPaused_;
+			// The first step after a pause primes the opponent's velocity
+			// estimates (its last avatar pose is from before the pause);
+			// a contact found there is not a hit.
+			resumed_ = !opponentPaused_;
+		}
 		break;
 	case Action::kOpponentLeft: shove_ += left * cfg_.shove; break;
 	case Action::kOpponentRight: shove_ -= left * cfg_.shove; break;
@@ -216,6 +221,8 @@ const control::AvatarStatus &HostSession::step()
 		keyHits_.clear();
 		makeOpponent();
 		opponentPaused_ = false;
+		resumed_ = false;
+		lastHit_.reset();
 		event(t, "reset");
 	}
 	const double t = avatar_->nextTime();
@@ -242,8 +249,12 @@ const control::AvatarStatus &HostSession::step()
 	feed(t);
 	lastTarget_ = buffer_.sample(t);
 	const control::AvatarStatus &s = avatar_->step(lastTarget_, confidence_ ? &*confidence_ : nullptr);
-	if (opponent_ && !opponentPaused_)
+	if (opponent_ && !opponentPaused_) {
 		opponentHit_ = opponent_->step(t, avatar_->dt(), avatar_->skeleton(), shifted(s.pose, -shove_));
+		if (resumed_)
+			opponentHit_.reset();
+		resumed_ = false;
+	}
 	watch(before, s);
 	return s;
 }

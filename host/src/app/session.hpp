@@ -179,6 +179,7 @@ private:
 	std::vector<control::Impact> keyHits_;
 	bool resetPending_ = false;
 	bool opponentPaused_ = false;
+	bool resumed_ = false; // the opponent's first step after a pause
 	model::Vec3 shove_{0.0};
 	int applied_ = 0;
 	std::optional<control::Impact> lastHit_; // for the contacts overlay

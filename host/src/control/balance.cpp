@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace doppel::control {
 
@@ -77,6 +78,23 @@ bool insideConvex(const std::vector<Point2> &hull, Point2 p)
 		if (cross(hull[i], hull[(i + 1) % hull.size()], p) < 0.0)
 			return false;
 	return true;
+}
+
+double outsideDistance(const std::vector<Point2> &hull, Point2 p)
+{
+	if (hull.empty())
+		return std::numeric_limits<double>::infinity();
+	if (insideConvex(hull, p))
+		return 0.0;
+	auto toSegment = [&](Point2 a, Point2 b) {
+		const double dx = b.x - a.x, dz = b.z - a.z, len2 = dx * dx + dz * dz;
+		const double u = len2 > 0.0 ? std::clamp(((p.x - a.x) * dx + (p.z - a.z) * dz) / len2, 0.0, 1.0) : 0.0;
+		return std::hypot(p.x - (a.x + u * dx), p.z - (a.z + u * dz));
+	};
+	double d = toSegment(hull[0], hull[0]);
+	for (size_t i = 0; i < hull.size(); ++i)
+		d = std::min(d, toSegment(hull[i], hull[(i + 1) % hull.size()]));
+	return d;
 }
 
 std::vector<Point2> supportPolygon(const Skeleton &skel, const Pose &pose, double contactHeight)

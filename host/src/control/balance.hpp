@@ -73,6 +73,10 @@ std::vector<Point2> convexHull(std::vector<Point2> points);
 // Point inside (or on) a convex polygon from convexHull(); false if it has
 // fewer than 3 corners.
 bool insideConvex(const std::vector<Point2> &hull, Point2 p);
+// How far @p lies outside a convex polygon from convexHull(): 0 inside or
+// on it, else the distance to its nearest edge (to the segment or the point
+// that a degenerate one is); infinity for an empty one (no support at all).
+double outsideDistance(const std::vector<Point2> &hull, Point2 p);
 // Support polygon of a posed body (see the header comment).
 std::vector<Point2> supportPolygon(const model::Skeleton &skel, const model::Pose &pose,
 				   double contactHeight = 0.05);

@@ -132,9 +132,23 @@ void AvatarController::reset(double t, const Target &input)
 	havePrevWalk_ = false;
 }
 
+// Horizontal velocity of the centre of mass of @s (a 1 ms finite step).
+Vec3 AvatarController::comVelocity(const CharacterState &s) const
+{
+	constexpr double h = 1e-3;
+	const Vec3 c0 = centreOfMass(skel_, forwardKinematics(skel_, s.posture));
+	const Vec3 c1 = centreOfMass(skel_, forwardKinematics(skel_, integratePosture(s.posture, s.velocity, h)));
+	return Vec3((c1.x - c0.x) / h, 0.0, (c1.z - c0.z) / h);
+}
+
 void AvatarController::impact(const Impact &hit)
 {
+	const Vec3 v0 = comVelocity(status_.state);
 	applyImpact(status_.state, skel_, hit);
+	// What the impact alone did to the XcoM (eq. 4: the CoM's velocity
+	// change times sqrt(l / g)); balanceLost() judges against it.
+	const Vec3 shift = (comVelocity(status_.state) - v0) * std::sqrt(leg_ / kGravity);
+	impactShift_ = r_.type == ReactionType::kA ? impactShift_ + shift : shift;
 	++status_.impacts;
 	if (status_.walking) { // an impact ends the walk; track the player from here
 		status_.walking = false;
@@ -202,6 +216,19 @@ bool AvatarController::playerSupportsXcom(const Pose &inputPose) const
 	return !insideConvex(inputRefSupport_, p) && insideConvex(playerSupport(inputPose), p);
 }
 
+bool AvatarController::balanceLost() const
+{
+	const BalanceState &b = status_.balance;
+	if (b.inside)
+		return false;
+	// Against where the XcoM would be without the impact: out by more than
+	// that, by lostMargin. A walk's own momentum (the XcoM runs ahead of the
+	// stance foot, and on when a hit stops the walk) is no loss of balance,
+	// nor is a push too small to move the XcoM past the feet's margin.
+	const Point2 x{b.xcom.x, b.xcom.z}, undisturbed{x.x - impactShift_.x, x.z - impactShift_.z};
+	return outsideDistance(b.support, x) > outsideDistance(b.support, undisturbed) + opt_.lostMargin;
+}
+
 // Play reaction clip @clip from now (@t) on, its key frame at @atTime.
 void AvatarController::startClip(int clip, double t, double atTime)
 {
@@ -227,7 +254,7 @@ void AvatarController::updateReaction(double t, const Target &capture)
 		break;
 	case ReactionType::kA: {
 		const BalanceState &b = status_.balance;
-		if (!r_.searching && !r_.searched && !b.inside && t - r_.t0 <= wo.aDuration && lib_.index.size() > 0) {
+		if (!r_.searching && !r_.searched && balanceLost() && t - r_.t0 <= wo.aDuration && lib_.index.size() > 0) {
 			r_.searching = true;
 			r_.searchStart = status_.t;
 			r_.best = b;

@@ -10,7 +10,9 @@
 //     that the player is tracked from where the avatar stands);
 //  2. runs the reaction state machine: after an impact, type (a) weights
 //     (section 5.2: the impact is first assumed small); when the XcoM
-//     leaves the support polygon within type (a)'s phase 1, the balance
+//     leaves the support polygon within type (a)'s phase 1 because of the
+//     impact (lostMargin further out than the XcoM minus the impact's shift
+//     of it: a walk's own momentum is no fall), the balance
 //     state is watched for searchWindow more seconds and the one with the
 //     largest balance value is the search key (eq. 5) into the reaction
 //     database. The clip found gives type (b) (outcome step) or (c) (fall);
@@ -100,6 +102,12 @@ struct ControllerOptions {
 	WeightOptions weights{};
 	double searchWindow = kSearchWindow; // s of balance watched after it is lost (clip keys: the same)
 	double contactHeight = 0.05; // m, support polygon
+	// The impact must make the loss of balance: the XcoM must be this much
+	// further out of the support polygon than it would be without the
+	// impact's shift of it (eq. 4 on the CoM's velocity change). So a walk's
+	// own momentum is no fall, and a push that moves the XcoM less than this
+	// is recovered in place (the ankle and hip strategies' margin).
+	double lostMargin = 0.04; // m
 	double footContactLift = 0.03; // m above the standing ankle height
 	double footContactSpeed = 0.3; // m/s, horizontal
 	double footReleaseDistance = 0.04; // m, target foot away from its lock (3D)
@@ -183,6 +191,10 @@ private:
 	void startClip(int clip, double t, double atTime);
 	std::vector<Point2> playerSupport(const model::Pose &inputPose) const;
 	bool playerSupportsXcom(const model::Pose &inputPose) const;
+	// The XcoM is out of the support polygon and the impact put it there
+	// (see lostMargin).
+	bool balanceLost() const;
+	Vec3 comVelocity(const CharacterState &s) const;
 	void reanchor(const Target &captureInput, bool releaseFeet = true);
 	bool updateWalk(const Target &capture, Target *walkTarget);
 	Target placeInput(const Target &capture) const;
@@ -195,6 +207,7 @@ private:
 	double leg_;
 	double ankleHeight_;
 	BalanceTracker balance_;
+	Vec3 impactShift_{0.0}; // XcoM shift of the impacts of this type (a) reaction
 	AvatarStatus status_;
 	Reaction r_;
 	double anchorYaw_ = 0.0;

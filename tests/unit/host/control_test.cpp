@@ -828,3 +828,49 @@ TEST(ControlWalking, WalksThroughTheWorld)
 	EXPECT_GT(lockedSteps, 100);
 	EXPECT_LT(slide, 0.002);
 }
+
+// A hit while walking: the walk's own momentum carries the XcoM ahead of the
+// stance foot (and on, when the hit stops the walk), which is no loss of
+// balance; only the XcoM shift the impact itself makes counts (lostMargin).
+// With a database of falls alone every search falls, so a light push (8 N s,
+// from the front and from behind, at four phases of the gait) must not
+// search at all, while a heavy one (80 N s, in the direction of the walk)
+// still falls.
+TEST(ControlWalking, LightHitsDoNotFellAWalker)
+{
+	const fake::ScriptOptions body = tallBody();
+	fake::ScriptedPerformer perf(fake::Script::kWalk, body);
+	MotionLibrary lib = fallLibrary();
+	lib.walk = loadWalkMotion(data("motions/cmu"), data("jointmaps/cmu.json"), perf.skeleton());
+	auto walkIn = [&](double t) { return perf.posture(t); };
+	auto outcome = [&](double at, double dirZ, double impulse) {
+		Impact hit{at, model::kChest, Vec3(0.0, 0.0, dirZ), impulse};
+		fake::ScriptedPerformer p(fake::Script::kWalk, body);
+		AvatarController c(p.skeleton(), lib);
+		Target t0;
+		t0.posture = walkIn(0.0);
+		c.reset(0.0, t0);
+		bool hitDone = false, walkingAtHit = false, fell = false;
+		Posture prev = t0.posture;
+		while (c.nextTime() < at + 1.5) {
+			const double t = c.nextTime();
+			if (!hitDone && t >= at) {
+				walkingAtHit = c.status().walking;
+				c.impact(hit);
+				hitDone = true;
+			}
+			Target in;
+			in.posture = walkIn(t);
+			in.velocity = model::postureVelocity(prev, in.posture, c.dt());
+			prev = in.posture;
+			fell |= c.step(in).type == ReactionType::kC;
+		}
+		EXPECT_TRUE(walkingAtHit) << "hit at " << at << " s";
+		return fell;
+	};
+	for (double at : {3.0, 3.15, 3.3, 3.45}) {
+		EXPECT_FALSE(outcome(at, -1.0, 8.0)) << "8 N s from the front at " << at << " s felled the walker";
+		EXPECT_FALSE(outcome(at, 1.0, 8.0)) << "8 N s from behind at " << at << " s felled the walker";
+	}
+	EXPECT_TRUE(outcome(3.0, 1.0, 80.0)) << "80 N s from behind did not fell the walker";
+}

@@ -200,6 +200,32 @@ sweep "doppel-capctl --key a directory" "dir" "$fw/doppel-capctl" --key "$b/dir"
 sweep "doppel-capctl an unknown command" "dance" "$fw/doppel-capctl" dance
 [[ -c /dev/full ]] || { echo "FAIL /dev/full is no longer a device (a program renamed over it)"; fail=1; }
 
+# ---- doppel-host ----------------------------------------------------------------
+dh=("$host/doppel-host" --headless --no-opponent --no-walk)
+for f in empty.json truncated.json binary.bin huge_number.jsonl nan.jsonl wrong_type.jsonl duplicate_key.jsonl \
+	missing_key.jsonl deep.json overlong.jsonl; do
+	sweep "doppel-host --input $f" "$f" "${dh[@]}" --input "$b/$f" --log-json "$tmp/keep"
+done
+for f in truncated.bvh huge.bvh many_frames.bvh; do
+	sweep "doppel-host --input $f" "$f" "${dh[@]}" --input "$b/$f" --log-json "$tmp/keep"
+done
+sweep "doppel-host --input a directory" "dir" "${dh[@]}" --input "$b/dir" --log-json "$tmp/keep"
+for f in empty.json truncated.json binary.bin deep.json; do
+	sweep "doppel-host --markerset $f" "$f" "${dh[@]}" --input fake:idle --seconds 1 --markerset "$b/$f" \
+		--log-json "$tmp/keep"
+	[[ $f == empty.json ]] && continue # no hits: a valid file
+	sweep "doppel-host --hits $f" "$f" "${dh[@]}" --input fake:idle --seconds 1 --hits "$b/$f" --log-json "$tmp/keep"
+done
+sweep "doppel-host --log-json in a missing folder" "nope" "${dh[@]}" --input fake:idle --seconds 1 \
+	--log-json "$b/nope/log.jsonl"
+sweep "doppel-host --record-bvh to a full disk" "/dev/full" "${dh[@]}" --input fake:idle --seconds 1 \
+	--record-bvh /dev/full
+sweep "doppel-host --input udp:// a bad address" "udp://" "${dh[@]}" --input udp://300.1.2.3:5000 --log-json "$tmp/keep"
+sweep "doppel-host --size 100000x100000" "--size" "${dh[@]}" --input fake:idle --size 100000x100000 \
+	--screenshot "$tmp/keep"
+sweep "doppel-host an unknown option" "--bogus" "$host/doppel-host" --bogus
+[[ -c /dev/full ]] || { echo "FAIL /dev/full is no longer a device (a program renamed over it)"; fail=1; }
+
 # ---- doppel-render --------------------------------------------------------------
 for f in empty.json truncated.json binary.bin huge_number.jsonl nan.jsonl wrong_type.jsonl deep.json overlong.jsonl; do
 	sweep "doppel-render --postures $f" "$f" "$host/doppel-render" --postures "$b/$f" --out "$tmp/keep"

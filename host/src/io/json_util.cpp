@@ -134,7 +134,7 @@ std::string readFile(const std::string &path)
 const json &member(const json &obj, const char *key, const std::string &source, const std::string &field)
 {
 	if (!obj.is_object())
-		fail(source, field, "expected an object");
+		fail(source, field.empty() ? "(document)" : field, "expected an object");
 	auto it = obj.find(key);
 	if (it == obj.end())
 		fail(source, field.empty() ? key : field + "." + key, "missing");

@@ -128,15 +128,38 @@ void main() {}
 const char *kFloorVs = R"(#version 330 core
 layout(location = 0) in vec2 a_xz;
 uniform mat4 u_viewProj;
-uniform mat4 u_lightViewProj;
 uniform float u_y;
+uniform vec4 u_maskMap; // floor x, z -> shadow-mask texture coordinates: xz * map.xy + map.zw
 out vec3 v_world;
-out vec4 v_light;
+out vec2 v_mask;
 void main() {
 	vec3 p = vec3(a_xz.x, u_y, a_xz.y);
 	v_world = p;
-	v_light = u_lightViewProj * vec4(p, 1.0);
+	v_mask = a_xz * u_maskMap.xy + u_maskMap.zw;
 	gl_Position = u_viewProj * vec4(p, 1.0);
+}
+)";
+
+// The floor's shadow mask: one texel per mask cell of the floor rectangle
+// that can hold shadows, the 4-tap lookup of the shadow map at the floor
+// point of the cell's centre (the viewport is the mask's cells).
+const char *kMaskVs = R"(#version 330 core
+void main() {
+	vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+	gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}
+)";
+
+const char *kMaskFsHead = R"(#version 330 core
+uniform mat4 u_lightViewProj;
+uniform vec4 u_cellMap; // mask cell (x, y) -> floor x, z: cell * map.xy + map.zw
+out vec4 o_colour;
+)";
+
+const char *kMaskFsBody = R"(
+void main() {
+	vec2 xz = (gl_FragCoord.xy - 0.5) * u_cellMap.xy + u_cellMap.zw;
+	o_colour = vec4(shadowAt(u_lightViewProj * vec4(xz.x, 0.0, xz.y, 1.0), 0.0008));
 }
 )";
 
@@ -145,12 +168,13 @@ void main() {
 // floor pixel's cost on a software rasteriser).
 const char *kFloorFsHead = R"(
 in vec3 v_world;
-in vec4 v_light;
+in vec2 v_mask;
 uniform vec4 u_tint;
+uniform sampler2D u_mask;
 out vec4 o_colour;
 // Anti-aliased grid lines; fw = fwidth(p), worked out once per pixel.
-float gridLine(vec2 p, vec2 fw, float cell, float width) {
-	vec2 d = abs(fract(p / cell - 0.5) - 0.5) * cell / fw;
+float gridLine(vec2 p, vec2 ifw, float cell, float width) {
+	vec2 d = abs(fract(p * (1.0 / cell) - 0.5) - 0.5) * cell * ifw;
 	return 1.0 - clamp(min(d.x, d.y) - width, 0.0, 1.0);
 }
 )";
@@ -161,15 +185,15 @@ void main() {
 	vec3 c = vec3(0.38, 0.40, 0.42);
 	// Fine lines every 0.5 m, strong ones every metre, the axes through the
 	// capture-area centre tinted (x red, z blue).
-	vec2 fw = max(fwidth(p), vec2(1e-6));
-	c = mix(c, vec3(0.36, 0.37, 0.39), gridLine(p, fw, 0.5, 0.0) * 0.6);
-	c = mix(c, vec3(0.25, 0.26, 0.28), gridLine(p, fw, 1.0, 0.5));
-	float ax = 1.0 - clamp(abs(p.y) / fw.y - 0.8, 0.0, 1.0);
-	float az = 1.0 - clamp(abs(p.x) / fw.x - 0.8, 0.0, 1.0);
+	vec2 ifw = 1.0 / max(fwidth(p), vec2(1e-6));
+	c = mix(c, vec3(0.36, 0.37, 0.39), gridLine(p, ifw, 0.5, 0.0) * 0.6);
+	c = mix(c, vec3(0.25, 0.26, 0.28), gridLine(p, ifw, 1.0, 0.5));
+	float ax = 1.0 - clamp(abs(p.y) * ifw.y - 0.8, 0.0, 1.0);
+	float az = 1.0 - clamp(abs(p.x) * ifw.x - 0.8, 0.0, 1.0);
 	c = mix(c, vec3(0.62, 0.20, 0.18), ax);
 	c = mix(c, vec3(0.18, 0.28, 0.62), az);
 #if FLOOR_SHADOWS
-	float sh = shadowAt(v_light, 0.0008);
+	float sh = texture(u_mask, v_mask).r;
 #else
 	float sh = 1.0;
 #endif
@@ -246,6 +270,10 @@ void setFloat(GLuint prog, const char *name, float v) { glUniform1f(glGetUniform
 // llvmpipe); distance fog fades the floor into it.
 const glm::vec3 kHorizon(0.50f, 0.58f, 0.68f);
 const float kFloorHalf = 40.0f;
+// The floor's shadow mask: at most kMaskSize cells a side, one cell per
+// kMaskCellTexels shadow-map texels (the 4-tap lookup's footprint).
+const int kMaskSize = 512;
+const float kMaskCellTexels = 4.0f;
 
 } // namespace
 
@@ -260,6 +288,7 @@ struct Renderer::Impl {
 	GLuint floorVao = 0, floorVbo = 0;
 	GLuint polyVao = 0, polyVbo = 0;
 	GLuint shadowTex = 0, shadowFbo = 0;
+	GLuint maskProg = 0, maskTex = 0, maskFbo = 0, emptyVao = 0;
 	std::unique_ptr<Hud> hud;
 
 	void drawCapsules(const std::vector<CapsuleInstance> &inst, bool coarse = false)
@@ -290,6 +319,8 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 				  kFloorFsBody, "floor");
 	m.floorPlainProg = link(kFloorVs, std::string("#version 330 core\n#define FLOOR_SHADOWS 0\n") + kFloorFsHead +
 				       lighting + kFloorFsBody, "floor without shadows");
+
+	m.maskProg = link(kMaskVs, std::string(kMaskFsHead) + lighting + kMaskFsBody, "floor shadow mask");
 
 	CapsuleMesh mesh = makeCapsuleMesh(16, 4);
 	CapsuleMesh coarse = makeCapsuleMesh(10, 2);
@@ -348,8 +379,8 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 
 	glGenTextures(1, &m.shadowTex);
 	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
-	glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, m.options.shadowMapSize, m.options.shadowMapSize, 0,
-		     GL_DEPTH_COMPONENT, GL_UNSIGNED_INT, nullptr);
+	glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT16, m.options.shadowMapSize, m.options.shadowMapSize, 0,
+		     GL_DEPTH_COMPONENT, GL_UNSIGNED_SHORT, nullptr);
 	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
 	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
 	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
@@ -363,7 +394,21 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 	glReadBuffer(GL_NONE);
 	if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
 		throw RenderError("renderer: shadow-map framebuffer incomplete");
+
+	glGenTextures(1, &m.maskTex);
+	glBindTexture(GL_TEXTURE_2D, m.maskTex);
+	glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, kMaskSize, kMaskSize, 0, GL_RED, GL_UNSIGNED_BYTE, nullptr);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+	glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+	glGenFramebuffers(1, &m.maskFbo);
+	glBindFramebuffer(GL_FRAMEBUFFER, m.maskFbo);
+	glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, m.maskTex, 0);
+	if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+		throw RenderError("renderer: shadow-mask framebuffer incomplete");
 	glBindFramebuffer(GL_FRAMEBUFFER, 0);
+	glGenVertexArrays(1, &m.emptyVao);
 
 	m.hud = std::make_unique<Hud>(m.options.fontPath);
 	if (GLenum e = glGetError(); e != GL_NO_ERROR)
@@ -378,12 +423,15 @@ Renderer::~Renderer()
 	glDeleteProgram(m.depthProg);
 	glDeleteProgram(m.floorProg);
 	glDeleteProgram(m.floorPlainProg);
+	glDeleteProgram(m.maskProg);
 	GLuint buffers[] = {m.capsuleVbo, m.capsuleIbo, m.instanceVbo, m.floorVbo, m.polyVbo};
 	glDeleteBuffers(5, buffers);
-	GLuint vaos[] = {m.capsuleVao, m.floorVao, m.polyVao};
-	glDeleteVertexArrays(3, vaos);
-	glDeleteFramebuffers(1, &m.shadowFbo);
-	glDeleteTextures(1, &m.shadowTex);
+	GLuint vaos[] = {m.capsuleVao, m.floorVao, m.polyVao, m.emptyVao};
+	glDeleteVertexArrays(4, vaos);
+	GLuint fbos[] = {m.shadowFbo, m.maskFbo};
+	glDeleteFramebuffers(2, fbos);
+	GLuint textures[] = {m.shadowTex, m.maskTex};
+	glDeleteTextures(2, textures);
 }
 
 HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
@@ -407,8 +455,23 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	glm::vec3 centre = (lo + hi) * 0.5f;
 	float radius = glm::length(hi - lo) * 0.5f + 0.25f;
 	glm::mat4 lightView = glm::lookAt(centre + lightDir * (radius + 10.0f), centre, glm::vec3(0.0f, 1.0f, 0.0f));
-	glm::mat4 lightProj = glm::ortho(-radius, radius, -radius, radius, 0.1f, 2.0f * radius + 30.0f);
+	// The map covers the bodies as the light sees them (a directional light:
+	// a shadow on the floor lies at its caster's x, y in light space), plus
+	// a few texels for the lookups' footprint.
+	glm::vec2 llo(1e9f), lhi(-1e9f);
+	for (const CapsuleInstance &k : geo.bodies)
+		for (const float *p : {k.a, k.b}) {
+			glm::vec2 q(lightView * glm::vec4(p[0], p[1], p[2], 1.0f));
+			llo = glm::min(llo, q - k.radius);
+			lhi = glm::max(lhi, q + k.radius);
+		}
+	if (geo.bodies.empty())
+		llo = glm::vec2(-1.0f), lhi = glm::vec2(1.0f);
+	const glm::vec2 pad = (lhi - llo) * (4.0f / float(m.options.shadowMapSize)) + 0.02f;
+	llo -= pad, lhi += pad;
+	glm::mat4 lightProj = glm::ortho(llo.x, lhi.x, llo.y, lhi.y, 0.1f, 2.0f * radius + 30.0f);
 	glm::mat4 lightViewProj = lightProj * lightView;
+	const float shadowTexelWorld = std::max(lhi.x - llo.x, lhi.y - llo.y) / float(m.options.shadowMapSize);
 
 	const double aspect = double(target.width) / double(target.height);
 	glm::mat4 viewProj = glm::mat4(projectionMatrix(frame.camera, aspect) * viewMatrix(frame.camera));
@@ -432,14 +495,47 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	setMat(m.depthProg, "u_lightViewProj", lightViewProj);
 	m.drawCapsules(geo.bodies, true);
 	glDisable(GL_POLYGON_OFFSET_FILL);
+	glDisable(GL_CULL_FACE);
+
+	// Floor shadow mask: the shadow map's 4-tap lookups at the cells of the
+	// floor rectangle, so the floor pays one bilinear lookup per pixel
+	// whatever the picture's size. The whole texture is cleared to lit
+	// first: a lookup at the last cells' edge then never reads a previous
+	// frame's texels.
+	const float rectW = geo.shadowRect[2] - geo.shadowRect[0], rectD = geo.shadowRect[3] - geo.shadowRect[1];
+	const float cellWanted = kMaskCellTexels * shadowTexelWorld;
+	auto cells = [&](float side) { return std::clamp(int(std::ceil(side / cellWanted)) + 1, 2, kMaskSize); };
+	const int cellsX = cells(rectW), cellsZ = cells(rectD);
+	const float stepX = rectW / float(cellsX - 1), stepZ = rectD / float(cellsZ - 1);
+	glBindFramebuffer(GL_FRAMEBUFFER, m.maskFbo);
+	glViewport(0, 0, kMaskSize, kMaskSize);
+	glDisable(GL_DEPTH_TEST);
+	glClearColor(1.0f, 1.0f, 1.0f, 1.0f);
+	glClear(GL_COLOR_BUFFER_BIT);
+	glViewport(0, 0, cellsX, cellsZ);
+	glActiveTexture(GL_TEXTURE0);
+	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
+	glUseProgram(m.maskProg);
+	setMat(m.maskProg, "u_lightViewProj", lightViewProj);
+	glUniform1i(glGetUniformLocation(m.maskProg, "u_shadow"), 0);
+	setFloat(m.maskProg, "u_shadowTexel", 1.0f / float(m.options.shadowMapSize));
+	glUniform4f(glGetUniformLocation(m.maskProg, "u_cellMap"), stepX, stepZ, geo.shadowRect[0], geo.shadowRect[1]);
+	glBindVertexArray(m.emptyVao);
+	glDrawArrays(GL_TRIANGLES, 0, 3);
+	glEnable(GL_DEPTH_TEST);
+	glEnable(GL_CULL_FACE);
+	// Floor x, z -> mask texture coordinates (cell i's centre at (i + 0.5) / size).
+	const float maskMap[4] = {1.0f / (stepX * kMaskSize), 1.0f / (stepZ * kMaskSize),
+				  (0.5f - geo.shadowRect[0] / stepX) / kMaskSize, (0.5f - geo.shadowRect[1] / stepZ) / kMaskSize};
 
 	// Main pass.
 	glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer);
 	glViewport(0, 0, target.width, target.height);
 	glClearColor(std::sqrt(kHorizon.r), std::sqrt(kHorizon.g), std::sqrt(kHorizon.b), 1.0f);
 	glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+	glActiveTexture(GL_TEXTURE1);
+	glBindTexture(GL_TEXTURE_2D, m.maskTex);
 	glActiveTexture(GL_TEXTURE0);
-	glBindTexture(GL_TEXTURE_2D, m.shadowTex);
 
 	auto setLighting = [&](GLuint prog) {
 		glUseProgram(prog);
@@ -451,6 +547,8 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 		setVec3(prog, "u_eye", eye);
 		setVec3(prog, "u_horizon", kHorizon);
 		setFloat(prog, "u_fogDensity", 0.0009f);
+		glUniform1i(glGetUniformLocation(prog, "u_mask"), 1);
+		glUniform4fv(glGetUniformLocation(prog, "u_maskMap"), 1, maskMap);
 	};
 
 	// Bodies first: they cover the floor behind them, which then costs no

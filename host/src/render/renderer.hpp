@@ -19,7 +19,7 @@
 namespace doppel::render {
 
 struct RendererOptions {
-	int shadowMapSize = 1024;  // texels per side, 256 .. 4096
+	int shadowMapSize = 512;  // texels per side, 256 .. 4096, fitted to the bodies as the light sees them
 	// TTF font for the HUD; when empty or unreadable the built-in ImGui font.
 	std::string fontPath = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 };

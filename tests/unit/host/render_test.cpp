@@ -209,8 +209,10 @@ TEST(RenderSilhouette, OpponentIsVisibleAndDifferent)
 {
 	// The booth framing: FollowCamera behind the avatar, the opponent ahead
 	// and to one side, facing it. The opponent's pixels are those that
-	// change when it is added and are red (the floor's red x axis does not
-	// change); they must cover its projection, and the avatar must stay blue.
+	// turn red when it is added (the floor's red x axis is red without it,
+	// and the opponent's presence moves the shadow map's fit, so shadows
+	// over that axis may change by a level); they must cover its projection,
+	// and the avatar must stay blue.
 	const int w = 320, h = 180;
 	HEADLESS_OR_SKIP(r, w, h);
 	render::Frame f;
@@ -233,7 +235,7 @@ TEST(RenderSilhouette, OpponentIsVisibleAndDifferent)
 		for (int x = 0; x < w; ++x) {
 			double mo = outlineDistance(glm::dvec2(x, y), opp), ma = outlineDistance(glm::dvec2(x, y), av);
 			const uint8_t *p = img.at(x, y);
-			bool opponentPixel = std::memcmp(p, without.at(x, y), 3) != 0 && reddish(p);
+			bool opponentPixel = std::memcmp(p, without.at(x, y), 3) != 0 && reddish(p) && !reddish(without.at(x, y));
 			if (mo < -2.0 && ma > 2.0) { // inside the opponent and not behind the avatar
 				++oppInside;
 				oppFound += opponentPixel;

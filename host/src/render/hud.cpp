@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 #include <imgui.h>
 #include <backends/imgui_impl_opengl3.h>
@@ -37,6 +39,61 @@ struct ContextScope {
 	~ContextScope() { ImGui::SetCurrentContext(prev); }
 };
 
+// The backend's shaders (imgui_impl_opengl3, GLSL 330), and the same
+// without the texture for triangles that only use the white texel.
+const char *kHudVs = R"(#version 330 core
+layout(location = 0) in vec2 Position;
+layout(location = 1) in vec2 UV;
+layout(location = 2) in vec4 Color;
+uniform mat4 ProjMtx;
+out vec2 Frag_UV;
+out vec4 Frag_Color;
+void main() {
+	Frag_UV = UV;
+	Frag_Color = Color;
+	gl_Position = ProjMtx * vec4(Position.xy, 0, 1);
+}
+)";
+const char *kHudTexturedFs = R"(#version 330 core
+in vec2 Frag_UV;
+in vec4 Frag_Color;
+uniform sampler2D Texture;
+layout(location = 0) out vec4 Out_Color;
+void main() { Out_Color = Frag_Color * texture(Texture, Frag_UV.st); }
+)";
+const char *kHudSolidFs = R"(#version 330 core
+in vec4 Frag_Color;
+layout(location = 0) out vec4 Out_Color;
+void main() { Out_Color = Frag_Color; }
+)";
+
+GLuint hudProgram(const char *fs, const char *name)
+{
+	GLuint p = glCreateProgram();
+	for (auto [type, src] : {std::pair{GLenum(GL_VERTEX_SHADER), kHudVs}, std::pair{GLenum(GL_FRAGMENT_SHADER), fs}}) {
+		GLuint sh = glCreateShader(type);
+		glShaderSource(sh, 1, &src, nullptr);
+		glCompileShader(sh);
+		glAttachShader(p, sh);
+		glDeleteShader(sh);
+	}
+	glLinkProgram(p);
+	GLint ok = 0;
+	glGetProgramiv(p, GL_LINK_STATUS, &ok);
+	if (!ok) {
+		char log[1024] = {};
+		glGetProgramInfoLog(p, sizeof log - 1, nullptr, log);
+		glDeleteProgram(p);
+		throw RenderError(std::string("hud: program ") + name + ": " + log);
+	}
+	return p;
+}
+
+struct Box {
+	float x0, y0, x1, y1;
+	bool overlaps(const Box &o) const { return x0 < o.x1 && o.x0 < x1 && y0 < o.y1 && o.y0 < y1; }
+};
+
 } // namespace
 
 Hud::Hud(const std::string &fontPath) : fontPath_(fontPath)
@@ -57,6 +114,30 @@ Hud::Hud(const std::string &fontPath) : fontPath_(fontPath)
 		context_ = nullptr;
 		throw RenderError("hud: the Dear ImGui OpenGL 3 backend did not start");
 	}
+	try {
+		texturedProg_ = hudProgram(kHudTexturedFs, "textured");
+		solidProg_ = hudProgram(kHudSolidFs, "solid");
+	} catch (...) {
+		glDeleteProgram(texturedProg_);
+		ImGui_ImplOpenGL3_Shutdown();
+		ImGui::DestroyContext(context_);
+		context_ = nullptr;
+		throw;
+	}
+	glGenVertexArrays(1, &vao_);
+	glGenBuffers(1, &vbo_);
+	glGenBuffers(1, &ibo_);
+	glBindVertexArray(vao_);
+	glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+	glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
+	glEnableVertexAttribArray(0);
+	glEnableVertexAttribArray(1);
+	glEnableVertexAttribArray(2);
+	glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert), reinterpret_cast<void *>(offsetof(ImDrawVert, pos)));
+	glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, sizeof(ImDrawVert), reinterpret_cast<void *>(offsetof(ImDrawVert, uv)));
+	glVertexAttribPointer(2, 4, GL_UNSIGNED_BYTE, GL_TRUE, sizeof(ImDrawVert),
+			      reinterpret_cast<void *>(offsetof(ImDrawVert, col)));
+	glBindVertexArray(0);
 }
 
 Hud::~Hud()
@@ -64,6 +145,11 @@ Hud::~Hud()
 	if (!context_)
 		return;
 	ContextScope scope(context_);
+	glDeleteProgram(texturedProg_);
+	glDeleteProgram(solidProg_);
+	glDeleteVertexArrays(1, &vao_);
+	GLuint buffers[] = {vbo_, ibo_};
+	glDeleteBuffers(2, buffers);
 	ImGui_ImplOpenGL3_Shutdown();
 	ImGui::DestroyContext(context_);
 	// The scope would restore the destroyed context when it was current.
@@ -266,8 +352,115 @@ HudLayout Hud::draw(const Frame &f, const RenderTarget &target)
 	ImGui::Render();
 	glBindFramebuffer(GL_FRAMEBUFFER, target.framebuffer);
 	glViewport(0, 0, target.width, target.height);
-	ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+	renderDrawData(*ImGui::GetDrawData(), target);
 	return layout;
+}
+
+void Hud::renderDrawData(const ImDrawData &dd, const RenderTarget &target)
+{
+	// ImGui's blending and state (imgui_impl_opengl3), restored to the
+	// Renderer's defaults afterwards.
+	glEnable(GL_BLEND);
+	glBlendEquation(GL_FUNC_ADD);
+	glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+	glDisable(GL_CULL_FACE);
+	glDisable(GL_DEPTH_TEST);
+	glDisable(GL_STENCIL_TEST);
+	glEnable(GL_SCISSOR_TEST);
+	const float l = dd.DisplayPos.x, r = dd.DisplayPos.x + dd.DisplaySize.x;
+	const float t = dd.DisplayPos.y, b = dd.DisplayPos.y + dd.DisplaySize.y;
+	const float proj[16] = {2.0f / (r - l), 0, 0, 0, 0, 2.0f / (t - b), 0, 0, 0, 0, -1, 0,
+				(r + l) / (l - r), (t + b) / (b - t), 0, 1};
+	for (GLuint p : {texturedProg_, solidProg_}) {
+		glUseProgram(p);
+		glUniformMatrix4fv(glGetUniformLocation(p, "ProjMtx"), 1, GL_FALSE, proj);
+	}
+	glUseProgram(texturedProg_);
+	glUniform1i(glGetUniformLocation(texturedProg_, "Texture"), 0);
+	glActiveTexture(GL_TEXTURE0);
+	glBindVertexArray(vao_);
+	glBindBuffer(GL_ARRAY_BUFFER, vbo_);
+	glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
+	const ImVec2 white = ImGui::GetIO().Fonts->TexUvWhitePixel;
+
+	// Per command, the white-texel ("solid") triangles go to the solid
+	// program and the others to the textured one. Triangles are regrouped
+	// as solid-then-textured batches; a solid triangle may move ahead of a
+	// textured one only when their bounding boxes do not overlap, so every
+	// pixel still sees its triangles in ImGui's order.
+	struct Draw {
+		size_t offset, count;
+		bool textured;
+	};
+	std::vector<ImDrawIdx> order;
+	std::vector<Draw> draws;
+	std::vector<Box> pendingTextured;
+	for (int n = 0; n < dd.CmdListsCount; ++n) {
+		const ImDrawList *list = dd.CmdLists[n];
+		glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(list->VtxBuffer.Size) * GLsizeiptr(sizeof(ImDrawVert)),
+			     list->VtxBuffer.Data, GL_STREAM_DRAW);
+		for (const ImDrawCmd &cmd : list->CmdBuffer) {
+			if (cmd.UserCallback)
+				continue; // the HUD adds none
+			const ImVec2 cmin(cmd.ClipRect.x - l, cmd.ClipRect.y - t), cmax(cmd.ClipRect.z - l, cmd.ClipRect.w - t);
+			if (cmax.x <= cmin.x || cmax.y <= cmin.y || cmd.ElemCount == 0)
+				continue;
+			order.clear();
+			draws.clear();
+			pendingTextured.clear();
+			std::vector<ImDrawIdx> solid, textured;
+			auto flush = [&]() {
+				for (auto [v, tex] : {std::pair{&solid, false}, std::pair{&textured, true}})
+					if (!v->empty()) {
+						draws.push_back(Draw{order.size(), v->size(), tex});
+						order.insert(order.end(), v->begin(), v->end());
+						v->clear();
+					}
+				pendingTextured.clear();
+			};
+			const ImDrawIdx *idx = list->IdxBuffer.Data + cmd.IdxOffset;
+			const ImDrawVert *vtx = list->VtxBuffer.Data + cmd.VtxOffset;
+			for (unsigned i = 0; i + 2 < cmd.ElemCount; i += 3) {
+				const ImDrawVert *v[3] = {&vtx[idx[i]], &vtx[idx[i + 1]], &vtx[idx[i + 2]]};
+				bool isSolid = true;
+				Box box{1e30f, 1e30f, -1e30f, -1e30f};
+				for (const ImDrawVert *p : v) {
+					isSolid = isSolid && p->uv.x == white.x && p->uv.y == white.y;
+					box.x0 = std::min(box.x0, p->pos.x), box.y0 = std::min(box.y0, p->pos.y);
+					box.x1 = std::max(box.x1, p->pos.x), box.y1 = std::max(box.y1, p->pos.y);
+				}
+				if (isSolid) {
+					bool conflict = false;
+					for (const Box &o : pendingTextured)
+						if (box.overlaps(o)) {
+							conflict = true;
+							break;
+						}
+					if (conflict)
+						flush();
+					solid.insert(solid.end(), {idx[i], idx[i + 1], idx[i + 2]});
+				} else {
+					textured.insert(textured.end(), {idx[i], idx[i + 1], idx[i + 2]});
+					pendingTextured.push_back(box);
+				}
+			}
+			flush();
+			glScissor(int(cmin.x), int(float(target.height) - cmax.y), int(cmax.x - cmin.x), int(cmax.y - cmin.y));
+			glBindTexture(GL_TEXTURE_2D, GLuint(reinterpret_cast<intptr_t>(cmd.GetTexID())));
+			glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(order.size() * sizeof(ImDrawIdx)), order.data(),
+				     GL_STREAM_DRAW);
+			for (const Draw &d : draws) {
+				glUseProgram(d.textured ? texturedProg_ : solidProg_);
+				glDrawElementsBaseVertex(GL_TRIANGLES, GLsizei(d.count),
+							 sizeof(ImDrawIdx) == 2 ? GL_UNSIGNED_SHORT : GL_UNSIGNED_INT,
+							 reinterpret_cast<void *>(d.offset * sizeof(ImDrawIdx)), GLint(cmd.VtxOffset));
+			}
+		}
+	}
+	glDisable(GL_SCISSOR_TEST);
+	glDisable(GL_BLEND);
+	glBindVertexArray(0);
+	glUseProgram(0);
 }
 
 } // namespace doppel::render

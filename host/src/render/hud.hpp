@@ -10,6 +10,7 @@
 #include "render/renderer.hpp"
 
 struct ImGuiContext;
+struct ImDrawData;
 
 namespace doppel::render {
 
@@ -28,7 +29,13 @@ public:
 private:
 	void buildFont(float pixels);
 	HudLayout buildUi(const Frame &frame, const RenderTarget &target, float px, float scale, float pad);
+	void renderDrawData(const ImDrawData &data, const RenderTarget &target);
 	ImGuiContext *context_ = nullptr;
+	// Our own draw of ImGui's triangles (the backend's shader samples the
+	// font texture for every pixel, panels included): two programs, one
+	// that samples and one for the triangles that only use the atlas's
+	// white texel, which gives the same pixels.
+	unsigned texturedProg_ = 0, solidProg_ = 0, vao_ = 0, vbo_ = 0, ibo_ = 0;
 	std::string fontPath_;
 	float fontPixels_ = 0.0f;
 };

@@ -323,7 +323,7 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 	m.maskProg = link(kMaskVs, std::string(kMaskFsHead) + lighting + kMaskFsBody, "floor shadow mask");
 
 	CapsuleMesh mesh = makeCapsuleMesh(16, 4);
-	CapsuleMesh coarse = makeCapsuleMesh(10, 2);
+	CapsuleMesh coarse = makeCapsuleMesh(8, 2);
 	m.capsuleIndexCount = GLsizei(mesh.indices.size());
 	m.coarseIndexCount = GLsizei(coarse.indices.size());
 	m.coarseIndexOffset = mesh.indices.size() * sizeof(uint32_t);

@@ -452,6 +452,151 @@ TEST(RenderHud, ShowsTheValuesItWasGiven)
 	}
 }
 
+namespace {
+
+// One line of HUD text read back: its ink as coverage in [0, 1] over its
+// bounding box (luminance between the panel's background and the line's
+// brightest pixel), so lines drawn in different colours compare.
+struct TextLine {
+	int x0 = 0, y0 = 0, w = 0, h = 0;
+	std::vector<double> cover;
+};
+
+double luminance(const uint8_t *p) { return (p[0] + p[1] + p[2]) / 3.0; }
+
+// The text lines of the panel in [x0, x1) x [y0, y1): panel pixels are those
+// that are not the sky's colour; ink is what is 30 % of the way from the
+// panel's darkest to its brightest pixel, searched 6 px inside the panel's
+// box (clear of its rounded, anti-aliased corners; text sits 8 px inside).
+std::vector<TextLine> textLines(const render::Image &img, int x0, int y0, int x1, int y1, const uint8_t *sky)
+{
+	int px0 = x1, py0 = y1, px1 = x0, py1 = y0;
+	double bg = 1e9;
+	for (int y = y0; y < y1; ++y)
+		for (int x = x0; x < x1; ++x)
+			if (std::memcmp(img.at(x, y), sky, 3) != 0) {
+				px0 = std::min(px0, x), py0 = std::min(py0, y), px1 = std::max(px1, x + 1), py1 = std::max(py1, y + 1);
+				bg = std::min(bg, luminance(img.at(x, y)));
+			}
+	px0 += 6, py0 += 6, px1 -= 6, py1 -= 6;
+	double brightest = bg;
+	for (int y = py0; y < py1; ++y)
+		for (int x = px0; x < px1; ++x)
+			brightest = std::max(brightest, luminance(img.at(x, y)));
+	auto ink = [&](int x, int y) { return luminance(img.at(x, y)) > bg + 0.3 * (brightest - bg); };
+	std::vector<TextLine> lines;
+	for (int y = py0; y < py1;) {
+		auto rowHasInk = [&](int yy) {
+			for (int x = px0; x < px1; ++x)
+				if (ink(x, yy))
+					return true;
+			return false;
+		};
+		if (!rowHasInk(y)) {
+			++y;
+			continue;
+		}
+		int ya = y;
+		while (y < py1 && rowHasInk(y))
+			++y;
+		// The line's box: rows with ink, columns with ink (one row above and
+		// below for the anti-aliasing).
+		TextLine t;
+		t.y0 = ya - 1;
+		t.h = y - ya + 2;
+		int xa = px1, xb = px0;
+		double top = 0.0;
+		for (int yy = ya; yy < y; ++yy)
+			for (int x = px0; x < px1; ++x)
+				if (ink(x, yy)) {
+					xa = std::min(xa, x), xb = std::max(xb, x + 1);
+					top = std::max(top, luminance(img.at(x, yy)));
+				}
+		t.x0 = xa - 1;
+		t.w = xb - xa + 2;
+		for (int yy = t.y0; yy < t.y0 + t.h; ++yy)
+			for (int x = t.x0; x < t.x0 + t.w; ++x)
+				t.cover.push_back(std::clamp((luminance(img.at(x, yy)) - bg) / (top - bg), 0.0, 1.0));
+		lines.push_back(t);
+	}
+	return lines;
+}
+
+// Same glyphs: same box size and coverage within 0.12 everywhere.
+bool sameText(const TextLine &a, const TextLine &b)
+{
+	if (a.w != b.w || a.h != b.h)
+		return false;
+	for (size_t i = 0; i < a.cover.size(); ++i)
+		if (std::abs(a.cover[i] - b.cover[i]) > 0.12)
+			return false;
+	return true;
+}
+
+} // namespace
+
+TEST(RenderHud, TextShowsTheValuesItWasGiven)
+{
+	// Legend: the HUD's box and avatar panels over a plain sky (camera
+	// looking up, nothing else drawn), read back line by line, against the
+	// same strings drawn as notes (another panel, colour and background) in
+	// a second picture: each value's line must match its expected string,
+	// and a string with one digit changed must match nothing.
+	const int w = 1280, h = 720;
+	HEADLESS_OR_SKIP(r, w, h);
+	render::Frame f;
+	f.avatar = pose(0.0, -30.0, 0.0, 1.7, 1.2, 0.0, 0.0); // behind the camera
+	f.camera.eye = Vec3(0.0, 1.6, -3.0);
+	f.camera.target = Vec3(0.0, 12.0, 20.0);
+	f.camera.fovYDeg = 50.0;
+	render::BoxStatus box;
+	box.connected = true;
+	box.fps = 97.0;
+	box.drops = 14;
+	box.latencyP50Ms = 0.86;
+	box.latencyP99Ms = 2.34;
+	f.hud.box = box;
+	f.hud.walkState = "left_leg_up";
+	f.hud.walkSpeed = 1.37;
+	f.hud.reactionPhase = "hit";
+	f.hud.reactionClip = "push_back_small";
+	render::Image img = r->render(f);
+	uint8_t sky[3];
+	std::memcpy(sky, img.at(w / 2, h / 2), 3);
+
+	const std::vector<std::string> expected = {"97 fps   14 dropped", "latency 0.9 ms (p99 2.3)",
+						   "walk      left_leg_up   1.37 m/s", "reaction  hit",
+						   "clip      push_back_small"};
+	const std::vector<std::string> wrong = {"97 fps   15 dropped", "walk      left_leg_up   1.38 m/s"};
+	render::Frame g = f;
+	g.hud.box.reset();
+	g.hud.walkState.clear();
+	g.hud.notes = expected;
+	g.hud.notes.insert(g.hud.notes.end(), wrong.begin(), wrong.end());
+	render::Image notesImg = r->render(g);
+	std::vector<TextLine> templates = textLines(notesImg, w / 2, h / 2, w, h, sky);
+	ASSERT_EQ(templates.size(), expected.size() + wrong.size()) << "note lines found";
+
+	std::vector<TextLine> shown = textLines(img, 0, 0, w / 2, h / 2, sky); // box panel
+	std::vector<TextLine> avatar = textLines(img, w / 2, 0, w, h / 2, sky);
+	shown.insert(shown.end(), avatar.begin(), avatar.end());
+	ASSERT_EQ(shown.size(), 7u) << "box panel (3 lines, no cameras) and avatar panel (4 lines)";
+	auto found = [&](const TextLine &t) {
+		for (const TextLine &l : shown)
+			if (sameText(l, t))
+				return true;
+		return false;
+	};
+	for (size_t i = 0; i < expected.size(); ++i)
+		EXPECT_TRUE(found(templates[i])) << "'" << expected[i] << "' is not on the HUD";
+	for (size_t i = 0; i < wrong.size(); ++i)
+		EXPECT_FALSE(found(templates[expected.size() + i])) << "'" << wrong[i] << "' matched a HUD line";
+	if (HasFailure()) {
+		render::writePng(img, outDir() + "/hud_text_failed.png");
+		render::writePng(notesImg, outDir() + "/hud_text_notes.png");
+	}
+}
+
 TEST(RenderHud, PanelsComeAndGoWithTheirData)
 {
 	const int w = 640, h = 360;

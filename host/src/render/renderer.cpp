@@ -281,29 +281,36 @@ struct Renderer::Impl {
 	RendererOptions options;
 	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, floorPlainProg = 0;
 	GLuint capsuleVao = 0, capsuleVbo = 0, capsuleIbo = 0, instanceVbo = 0;
-	// Two meshes in one buffer: the detailed one for the picture, a coarse
-	// one for the shadow map (shadow outlines need fewer triangles).
-	GLsizei capsuleIndexCount = 0, coarseIndexCount = 0;
-	size_t coarseIndexOffset = 0;
+	// The capsule mesh's levels of detail (kCapsuleLevels) in one buffer;
+	// the coarsest also draws the shadow map (shadow outlines are soft).
+	GLsizei levelIndexCount[kCapsuleLevelCount] = {};
+	size_t levelIndexOffset[kCapsuleLevelCount] = {};
 	GLuint floorVao = 0, floorVbo = 0;
 	GLuint polyVao = 0, polyVbo = 0;
 	GLuint shadowTex = 0, shadowFbo = 0;
 	GLuint maskProg = 0, maskTex = 0, maskFbo = 0, emptyVao = 0;
 	std::unique_ptr<Hud> hud;
 
-	void drawCapsules(const std::vector<CapsuleInstance> &inst, bool coarse = false)
+	// Instances drawn at one level of detail.
+	void drawCapsules(const std::vector<CapsuleInstance> &inst, int level)
 	{
 		if (inst.empty())
 			return;
 		glBindBuffer(GL_ARRAY_BUFFER, instanceVbo);
 		glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(inst.size() * sizeof(CapsuleInstance)), inst.data(), GL_STREAM_DRAW);
 		glBindVertexArray(capsuleVao);
-		if (coarse)
-			glDrawElementsInstanced(GL_TRIANGLES, coarseIndexCount, GL_UNSIGNED_INT,
-						reinterpret_cast<void *>(coarseIndexOffset), GLsizei(inst.size()));
-		else
-			glDrawElementsInstanced(GL_TRIANGLES, capsuleIndexCount, GL_UNSIGNED_INT, nullptr,
-						GLsizei(inst.size()));
+		glDrawElementsInstanced(GL_TRIANGLES, levelIndexCount[level], GL_UNSIGNED_INT,
+					reinterpret_cast<void *>(levelIndexOffset[level]), GLsizei(inst.size()));
+	}
+	// Each instance at the level its size on screen needs, in their order
+	// within a level (one instanced draw per level).
+	void drawCapsules(const std::vector<CapsuleInstance> &inst, const CameraView &camera, int height)
+	{
+		std::vector<CapsuleInstance> byLevel[kCapsuleLevelCount];
+		for (const CapsuleInstance &k : inst)
+			byLevel[capsuleLevel(k, camera, height)].push_back(k);
+		for (int i = 0; i < kCapsuleLevelCount; ++i)
+			drawCapsules(byLevel[i], i);
 	}
 };
 
@@ -322,14 +329,15 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 
 	m.maskProg = link(kMaskVs, std::string(kMaskFsHead) + lighting + kMaskFsBody, "floor shadow mask");
 
-	CapsuleMesh mesh = makeCapsuleMesh(16, 4);
-	CapsuleMesh coarse = makeCapsuleMesh(8, 2);
-	m.capsuleIndexCount = GLsizei(mesh.indices.size());
-	m.coarseIndexCount = GLsizei(coarse.indices.size());
-	m.coarseIndexOffset = mesh.indices.size() * sizeof(uint32_t);
-	for (uint32_t i : coarse.indices)
-		mesh.indices.push_back(i + uint32_t(mesh.vertices.size()));
-	mesh.vertices.insert(mesh.vertices.end(), coarse.vertices.begin(), coarse.vertices.end());
+	CapsuleMesh mesh;
+	for (int l = 0; l < kCapsuleLevelCount; ++l) {
+		CapsuleMesh one = makeCapsuleMesh(kCapsuleLevels[l].slices, kCapsuleLevels[l].stacks);
+		m.levelIndexOffset[l] = mesh.indices.size() * sizeof(uint32_t);
+		m.levelIndexCount[l] = GLsizei(one.indices.size());
+		for (uint32_t i : one.indices)
+			mesh.indices.push_back(i + uint32_t(mesh.vertices.size()));
+		mesh.vertices.insert(mesh.vertices.end(), one.vertices.begin(), one.vertices.end());
+	}
 	glGenVertexArrays(1, &m.capsuleVao);
 	glBindVertexArray(m.capsuleVao);
 	glGenBuffers(1, &m.capsuleVbo);
@@ -493,7 +501,7 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	glUseProgram(m.depthProg);
 	setMat(m.depthProg, "u_viewProj", lightViewProj);
 	setMat(m.depthProg, "u_lightViewProj", lightViewProj);
-	m.drawCapsules(geo.bodies, true);
+	m.drawCapsules(geo.bodies, 0);
 	glDisable(GL_POLYGON_OFFSET_FILL);
 	glDisable(GL_CULL_FACE);
 
@@ -556,7 +564,7 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	// what nothing covers (the clear colour).
 	setLighting(m.capsuleProg);
 	setFloat(m.capsuleProg, "u_alpha", 1.0f);
-	m.drawCapsules(geo.bodies);
+	m.drawCapsules(geo.bodies, frame.camera, target.height);
 
 	glDisable(GL_CULL_FACE);
 	// The floor as a 3 x 3 grid of rectangles with shared corners (no
@@ -614,11 +622,11 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 		glDepthMask(GL_FALSE);
 		glDepthFunc(GL_GREATER);
 		setFloat(m.capsuleProg, "u_alpha", 0.35f);
-		m.drawCapsules(geo.overlays);
+		m.drawCapsules(geo.overlays, frame.camera, target.height);
 		glDepthMask(GL_TRUE);
 		glDepthFunc(GL_LESS);
 		setFloat(m.capsuleProg, "u_alpha", 1.0f);
-		m.drawCapsules(geo.overlays);
+		m.drawCapsules(geo.overlays, frame.camera, target.height);
 	}
 	glDisable(GL_BLEND);
 	glDisable(GL_CULL_FACE);

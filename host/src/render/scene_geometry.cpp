@@ -114,6 +114,26 @@ CapsuleMesh makeCapsuleMesh(int slices, int stacks)
 	return m;
 }
 
+int capsuleLevel(const CapsuleInstance &k, const CameraView &camera, int height)
+{
+	Vec3 fwd = camera.target - camera.eye;
+	double len = glm::length(fwd);
+	if (!(len > 1e-9) || !std::isfinite(camera.fovYDeg))
+		return kCapsuleLevelCount - 1;
+	fwd /= len;
+	double fov = std::clamp(camera.fovYDeg, 1.0, 170.0);
+	double focal = 0.5 * double(height) / std::tan(fov * kPi / 360.0);
+	double nearest = std::min(glm::dot(Vec3(k.a[0], k.a[1], k.a[2]) - camera.eye, fwd),
+				  glm::dot(Vec3(k.b[0], k.b[1], k.b[2]) - camera.eye, fwd));
+	if (!(nearest > 1e-3))
+		return kCapsuleLevelCount - 1;
+	double pixels = double(k.radius) * focal / nearest;
+	for (int i = 0; i < kCapsuleLevelCount; ++i)
+		if (pixels <= double(kCapsuleLevels[i].maxPixels))
+			return i;
+	return kCapsuleLevelCount - 1;
+}
+
 Colour weightColour(float w)
 {
 	w = std::clamp(w, 0.0f, 1.0f);

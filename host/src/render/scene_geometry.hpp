@@ -63,6 +63,23 @@ constexpr float kLightDir[3] = {0.3909f, 0.8687f, -0.3041f};
 // polygon when any of its points is not finite).
 SceneGeometry buildSceneGeometry(const Frame &frame);
 
+// Levels of detail of the capsule mesh, coarsest first: slices around and
+// stacks per half-sphere. A level's outline strays from the true capsule by
+// radius * (1 - cos(pi / slices)).
+struct CapsuleLevel {
+	int slices, stacks;
+	float maxPixels; // the largest on-screen radius it is used for
+};
+// 8 x 2 up to 6.5 px of radius, 12 x 3 up to 14.5 px (both stray under
+// 0.5 px), 16 x 4 beyond.
+constexpr CapsuleLevel kCapsuleLevels[] = {{8, 2, 6.5f}, {12, 3, 14.5f}, {16, 4, 1e30f}};
+constexpr int kCapsuleLevelCount = 3;
+
+// The level for a capsule seen by `camera` in a picture `height` pixels
+// high: from its radius in pixels at its nearer end. An end at or behind
+// the eye gets the finest level.
+int capsuleLevel(const CapsuleInstance &k, const CameraView &camera, int height);
+
 // Colour of a weight on the overlay ramp (0: cool grey, 1: orange).
 Colour weightColour(float w);
 

@@ -24,6 +24,7 @@
 #include "render/posture_scene.hpp"
 #include "render/render_error.hpp"
 #include "render/renderer.hpp"
+#include "render/scene_geometry.hpp"
 #include "render/video_writer.hpp"
 
 using namespace doppel;
@@ -809,4 +810,38 @@ TEST(RenderOverlays, EachToggleDrawsItsOverlayWhereItBelongs)
 	std::tie(n, stray) = changed(r->render(g), [&](glm::dvec2 q) { return outlineDistance(q, tinted) < 2.0; });
 	EXPECT_GT(n, 50) << "weights";
 	EXPECT_EQ(stray, 0) << "weights";
+}
+
+TEST(RenderGeometry, CapsuleLevelFollowsTheSizeOnScreen)
+{
+	// Pure: no GL. A 5 cm capsule seen from 0.5 m to 20 m in a 720-line,
+	// 50-degree picture: the level never gets coarser as it comes nearer, and
+	// every level's outline strays under 0.5 px at the largest radius it is
+	// used for (the finest level takes what is left).
+	render::CameraView cam = fixedCamera();
+	Vec3 fwd = glm::normalize(cam.target - cam.eye);
+	const double focal = 360.0 / std::tan(cam.fovYDeg * kPi / 360.0);
+	int last = render::kCapsuleLevelCount - 1;
+	for (double d = 0.5; d <= 20.0; d *= 1.1) {
+		Vec3 c = cam.eye + fwd * d;
+		render::CapsuleInstance k{};
+		for (int i = 0; i < 3; ++i)
+			k.a[i] = float(c[i]), k.b[i] = float(c[i] + (i == 1 ? 0.3 : 0.0));
+		k.radius = 0.05f;
+		int level = render::capsuleLevel(k, cam, 720);
+		EXPECT_LE(level, last) << d << " m";
+		last = level;
+		double pixels = 0.05 * focal / d;
+		const render::CapsuleLevel &l = render::kCapsuleLevels[level];
+		if (level + 1 < render::kCapsuleLevelCount) {
+			EXPECT_LT(pixels * (1.0 - std::cos(kPi / l.slices)), 0.5) << d << " m";
+		}
+	}
+	EXPECT_EQ(last, 0) << "20 m away: the coarsest level";
+	// Behind the eye (or at it): the finest.
+	render::CapsuleInstance behind{};
+	for (int i = 0; i < 3; ++i)
+		behind.a[i] = behind.b[i] = float(cam.eye[i] - fwd[i]);
+	behind.radius = 0.05f;
+	EXPECT_EQ(render::capsuleLevel(behind, cam, 720), render::kCapsuleLevelCount - 1);
 }

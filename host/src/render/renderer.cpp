@@ -163,9 +163,10 @@ void main() {
 }
 )";
 
-// Compiled twice: with FLOOR_SHADOWS 1 for the floor under the characters,
-// 0 for the rest, where no shadow can fall (shadow lookups are most of a
-// floor pixel's cost on a software rasteriser).
+// Compiled three times: with FLOOR_SHADOWS 1 for the floor under the
+// characters, 0 for the rest, where no shadow can fall, and FLOOR_TINT 1 for
+// translucent flat colour on the floor (the support polygon). A software
+// rasteriser runs both sides of a branch, so each variant has only its own.
 const char *kFloorFsHead = R"(
 in vec3 v_world;
 in vec2 v_mask;
@@ -181,6 +182,9 @@ float gridLine(vec2 p, vec2 ifw, float cell, float width) {
 
 const char *kFloorFsBody = R"(
 void main() {
+#if FLOOR_TINT
+	o_colour = toScreen(u_tint.rgb, u_tint.a);
+#else
 	vec2 p = v_world.xz;
 	vec3 c = vec3(0.38, 0.40, 0.42);
 	// Fine lines every 0.5 m, strong ones every metre, the axes through the
@@ -198,11 +202,8 @@ void main() {
 	float sh = 1.0;
 #endif
 	vec3 lit = c * (vec3(0.42, 0.44, 0.50) + vec3(1.0, 0.96, 0.90) * u_lightDir.y * sh * 0.85);
-	if (u_tint.a > 0.0) {
-		o_colour = toScreen(u_tint.rgb, u_tint.a);
-		return;
-	}
 	o_colour = toScreen(fogged(lit, v_world), 1.0);
+#endif
 }
 )";
 
@@ -279,7 +280,7 @@ const float kMaskCellTexels = 4.0f;
 
 struct Renderer::Impl {
 	RendererOptions options;
-	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, floorPlainProg = 0;
+	GLuint capsuleProg = 0, depthProg = 0, floorProg = 0, floorPlainProg = 0, floorTintProg = 0;
 	GLuint capsuleVao = 0, capsuleVbo = 0, capsuleIbo = 0, instanceVbo = 0;
 	// The capsule mesh's levels of detail (kCapsuleLevels) in one buffer;
 	// the coarsest also draws the shadow map (shadow outlines are soft).
@@ -322,10 +323,15 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 	std::string lighting = kLightingGlsl;
 	m.capsuleProg = link(kCapsuleVs, std::string(kCapsuleFsHead) + lighting + kCapsuleFsBody, "capsule");
 	m.depthProg = link(kCapsuleVs, kDepthFs, "shadow depth");
-	m.floorProg = link(kFloorVs, std::string("#version 330 core\n#define FLOOR_SHADOWS 1\n") + kFloorFsHead + lighting +
-				  kFloorFsBody, "floor");
-	m.floorPlainProg = link(kFloorVs, std::string("#version 330 core\n#define FLOOR_SHADOWS 0\n") + kFloorFsHead +
-				       lighting + kFloorFsBody, "floor without shadows");
+	auto floorVariant = [&](int shadows, int tint, const char *name) {
+		return link(kFloorVs,
+			    "#version 330 core\n#define FLOOR_SHADOWS " + std::to_string(shadows) + "\n#define FLOOR_TINT " +
+				    std::to_string(tint) + "\n" + kFloorFsHead + lighting + kFloorFsBody,
+			    name);
+	};
+	m.floorProg = floorVariant(1, 0, "floor");
+	m.floorPlainProg = floorVariant(0, 0, "floor without shadows");
+	m.floorTintProg = floorVariant(0, 1, "floor tint");
 
 	m.maskProg = link(kMaskVs, std::string(kMaskFsHead) + lighting + kMaskFsBody, "floor shadow mask");
 
@@ -375,8 +381,8 @@ Renderer::Renderer(const RendererOptions &options) : impl_(new Impl())
 	glEnableVertexAttribArray(0);
 	glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 2 * sizeof(float), nullptr);
 
-	// The support polygon goes through the floor program (u_tint set),
-	// from x, y, z triangles: only x and z are read.
+	// The support polygon goes through the floor's tint program, from
+	// x, y, z triangles: only x and z are read.
 	glGenVertexArrays(1, &m.polyVao);
 	glBindVertexArray(m.polyVao);
 	glGenBuffers(1, &m.polyVbo);
@@ -431,6 +437,7 @@ Renderer::~Renderer()
 	glDeleteProgram(m.depthProg);
 	glDeleteProgram(m.floorProg);
 	glDeleteProgram(m.floorPlainProg);
+	glDeleteProgram(m.floorTintProg);
 	glDeleteProgram(m.maskProg);
 	GLuint buffers[] = {m.capsuleVbo, m.capsuleIbo, m.instanceVbo, m.floorVbo, m.polyVbo};
 	glDeleteBuffers(5, buffers);
@@ -591,11 +598,9 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 		glBindVertexArray(m.floorVao);
 		setLighting(m.floorProg);
 		setFloat(m.floorProg, "u_y", 0.0f);
-		glUniform4f(glGetUniformLocation(m.floorProg, "u_tint"), 0.0f, 0.0f, 0.0f, 0.0f);
 		glDrawArrays(GL_TRIANGLES, 0, 6);
 		setLighting(m.floorPlainProg);
 		setFloat(m.floorPlainProg, "u_y", 0.0f);
-		glUniform4f(glGetUniformLocation(m.floorPlainProg, "u_tint"), 0.0f, 0.0f, 0.0f, 0.0f);
 		glDrawArrays(GL_TRIANGLES, 6, 48);
 	}
 
@@ -604,9 +609,9 @@ HudLayout Renderer::draw(const Frame &frame, const RenderTarget &target)
 	glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
 	if (!geo.floorTriangles.empty()) {
 		glDepthMask(GL_FALSE);
-		setLighting(m.floorProg);
-		setFloat(m.floorProg, "u_y", 0.003f);
-		glUniform4fv(glGetUniformLocation(m.floorProg, "u_tint"), 1, geo.floorColour);
+		setLighting(m.floorTintProg);
+		setFloat(m.floorTintProg, "u_y", 0.003f);
+		glUniform4fv(glGetUniformLocation(m.floorTintProg, "u_tint"), 1, geo.floorColour);
 		glBindBuffer(GL_ARRAY_BUFFER, m.polyVbo);
 		glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(geo.floorTriangles.size() * sizeof(float)),
 			     geo.floorTriangles.data(), GL_STREAM_DRAW);

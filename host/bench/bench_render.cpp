@@ -1,10 +1,13 @@
 // bench_render: frame time of the booth renderer, headless (EGL; llvmpipe on
 // the development machine). Wall-clock time: llvmpipe rasterises on its own
-// threads, so the calling thread's CPU time would understate a frame.
+// threads, so the calling thread's CPU time would understate a frame; the
+// work_ms counter is the whole process's CPU time per frame (every llvmpipe
+// thread), which the machine's other load disturbs far less than the wall.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <memory>
 
@@ -83,6 +86,12 @@ void run(benchmark::State &state, bool overlays, bool readBack)
 	}
 	render::Frame f = boothFrame(w, h, overlays);
 	render::Image img;
+	auto processCpu = [] {
+		timespec ts{};
+		clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+		return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+	};
+	const double cpu0 = processCpu();
 	for (auto _ : state) {
 		if (readBack) {
 			r->render(f, img);
@@ -93,6 +102,7 @@ void run(benchmark::State &state, bool overlays, bool readBack)
 		}
 	}
 	state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+	state.counters["work_ms"] = 1e3 * (processCpu() - cpu0) / double(std::max<benchmark::IterationCount>(1, state.iterations()));
 	state.SetLabel(r->description());
 }
 

@@ -64,8 +64,10 @@ uniform vec3 u_lightDir;
 uniform vec3 u_eye;
 uniform vec3 u_horizon;
 uniform float u_fogDensity;
+// lp: the point in the light's clip space. The light's projection is
+// orthographic (w = 1), so there is no divide.
 float shadowAt(vec4 lp, float bias) {
-	vec3 p = lp.xyz / lp.w * 0.5 + 0.5;
+	vec3 p = lp.xyz * 0.5 + 0.5;
 	if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0)
 		return 1.0;
 	float o = 1.5 * u_shadowTexel;
@@ -76,7 +78,7 @@ float shadowAt(vec4 lp, float bias) {
 }
 // One bilinear PCF tap: for the bodies, whose own shadows are small on screen.
 float shadowAt1(vec4 lp, float bias) {
-	vec3 p = lp.xyz / lp.w * 0.5 + 0.5;
+	vec3 p = lp.xyz * 0.5 + 0.5;
 	if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0 || p.z >= 1.0)
 		return 1.0;
 	return texture(u_shadow, vec3(p.xy, p.z - bias));

@@ -358,8 +358,26 @@ HudLayout Hud::draw(const Frame &f, const RenderTarget &target)
 
 void Hud::renderDrawData(const ImDrawData &dd, const RenderTarget &target)
 {
-	// ImGui's blending and state (imgui_impl_opengl3), restored to the
-	// Renderer's defaults afterwards.
+	// ImGui's blending and state (imgui_impl_opengl3); what it changes is
+	// put back afterwards, as the backend does.
+	GLint lastProgram = 0, lastTexture = 0, lastVao = 0, lastArray = 0, lastActive = 0;
+	GLint lastBlend[6] = {};
+	glGetIntegerv(GL_CURRENT_PROGRAM, &lastProgram);
+	glGetIntegerv(GL_ACTIVE_TEXTURE, &lastActive);
+	glActiveTexture(GL_TEXTURE0);
+	glGetIntegerv(GL_TEXTURE_BINDING_2D, &lastTexture);
+	glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &lastVao);
+	glGetIntegerv(GL_ARRAY_BUFFER_BINDING, &lastArray);
+	glGetIntegerv(GL_BLEND_SRC_RGB, &lastBlend[0]);
+	glGetIntegerv(GL_BLEND_DST_RGB, &lastBlend[1]);
+	glGetIntegerv(GL_BLEND_SRC_ALPHA, &lastBlend[2]);
+	glGetIntegerv(GL_BLEND_DST_ALPHA, &lastBlend[3]);
+	glGetIntegerv(GL_BLEND_EQUATION_RGB, &lastBlend[4]);
+	glGetIntegerv(GL_BLEND_EQUATION_ALPHA, &lastBlend[5]);
+	const GLenum caps[] = {GL_BLEND, GL_CULL_FACE, GL_DEPTH_TEST, GL_STENCIL_TEST, GL_SCISSOR_TEST};
+	GLboolean lastEnabled[5];
+	for (size_t i = 0; i < 5; ++i)
+		lastEnabled[i] = glIsEnabled(caps[i]);
 	glEnable(GL_BLEND);
 	glBlendEquation(GL_FUNC_ADD);
 	glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
@@ -377,7 +395,6 @@ void Hud::renderDrawData(const ImDrawData &dd, const RenderTarget &target)
 	}
 	glUseProgram(texturedProg_);
 	glUniform1i(glGetUniformLocation(texturedProg_, "Texture"), 0);
-	glActiveTexture(GL_TEXTURE0);
 	glBindVertexArray(vao_);
 	glBindBuffer(GL_ARRAY_BUFFER, vbo_);
 	glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo_);
@@ -457,10 +474,15 @@ void Hud::renderDrawData(const ImDrawData &dd, const RenderTarget &target)
 			}
 		}
 	}
-	glDisable(GL_SCISSOR_TEST);
-	glDisable(GL_BLEND);
-	glBindVertexArray(0);
-	glUseProgram(0);
+	glUseProgram(GLuint(lastProgram));
+	glBindTexture(GL_TEXTURE_2D, GLuint(lastTexture));
+	glActiveTexture(GLenum(lastActive));
+	glBindVertexArray(GLuint(lastVao));
+	glBindBuffer(GL_ARRAY_BUFFER, GLuint(lastArray));
+	glBlendEquationSeparate(GLenum(lastBlend[4]), GLenum(lastBlend[5]));
+	glBlendFuncSeparate(GLenum(lastBlend[0]), GLenum(lastBlend[1]), GLenum(lastBlend[2]), GLenum(lastBlend[3]));
+	for (size_t i = 0; i < 5; ++i)
+		(lastEnabled[i] ? glEnable : glDisable)(caps[i]);
 }
 
 } // namespace doppel::render

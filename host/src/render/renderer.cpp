@@ -175,7 +175,7 @@ in vec2 v_mask;
 uniform vec4 u_tint;
 uniform sampler2D u_mask;
 out vec4 o_colour;
-// Anti-aliased grid lines; fw = fwidth(p), worked out once per pixel.
+// Anti-aliased grid lines; ifw = 1 / fwidth(p), worked out once per pixel.
 float gridLine(vec2 p, vec2 ifw, float cell, float width) {
 	vec2 d = abs(fract(p * (1.0 / cell) - 0.5) - 0.5) * cell * ifw;
 	return 1.0 - clamp(min(d.x, d.y) - width, 0.0, 1.0);

@@ -32,6 +32,7 @@ doppel_add_library(physics
 
 doppel_add_library(fake
   SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp src/fake/takes.cpp
+          src/fake/bodies.cpp src/fake/placement.cpp src/fake/routine_performer.cpp src/fake/routine_take.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::io doppel::solve doppel::model)
 

@@ -18,7 +18,10 @@
 #include <thread>
 
 #include "doppel/wire.hpp"
+#include "fake/bodies.hpp"
 #include "fake/marker_synth.hpp"
+#include "fake/placement.hpp"
+#include "fake/routine_take.hpp"
 #include "fake/scripted_performer.hpp"
 #include "fake/takes.hpp"
 #include "io/output_file.hpp"
@@ -46,8 +49,22 @@ const char *kHelp =
 	"                      output; paced at its frames' times with --realtime);\n"
 	"                      no degradation, no truth, no scripted-performer or BVH\n"
 	"                      options; frame numbers up to 2^32-1, gaps up to 10 s\n"
-	"  --performer NAME    idle, sway, punches, walk, turn, squat, step or arms\n"
-	"                      (arms: straight-arm circles, the calibration move)\n"
+	"  --performer NAME    idle, sway, punches, walk, turn, squat, step, arms\n"
+	"                      (straight-arm circles) or routine: the booth's\n"
+	"                      calibration routine (solve/calibration_routine.hpp),\n"
+	"                      its speed, ranges and pauses drawn from --seed\n"
+	"  --routine-variant V routine: full (default), quick (stand still only), or a\n"
+	"                      comma-separated list of skip=STEP, partial=STEP,\n"
+	"                      bent-arms, bent-knees (STEP: stand, head, trunk, arms,\n"
+	"                      left-leg, right-leg, squat)\n"
+	"  --then CLIP.bvh     routine: then perform this clip, retargeted onto the body\n"
+	"                      (its joint rotations, the body's bone lengths); the take\n"
+	"                      runs at the clip's frame rate\n"
+	"  --body SPEC         routine and --bvh: the body: synthetic:SEED (1.40-2.00 m,\n"
+	"                      segments varied +-10 %), cmu:SUBJECT (data/skeletons/cmu),\n"
+	"                      cmu-clip:CLIP (a data/motions/cmu clip's subject) or a\n"
+	"                      .bvh file's skeleton (default for routine: a 1.70 m\n"
+	"                      body from --height; with --bvh the clip is retargeted)\n"
 	"  --take NAME         a seeded take for the walking tests: walk-1hz, walk-1.5hz,\n"
 	"                      walk-2hz, walk-3hz (cadence in steps/s), walk-turn,\n"
 	"                      walk-hesitant, walk-backward, walk-dropout or mixed (no\n"
@@ -61,6 +78,13 @@ const char *kHelp =
 	"  --jointmap FILE     BVH-to-model joint map (default data/jointmaps/cmu.json)\n"
 	"  --scale M           metres per BVH unit (default: the joint map's, 0.066 for CMU)\n"
 	"  --markerset FILE    marker set (default data/markersets/booth13.json)\n"
+	"  --placement P       where the markers are worn: file (the marker set's\n"
+	"                      offsets, what the solver assumes; default), body (the\n"
+	"                      nominal places on this body: cap on top of its head,\n"
+	"                      ...) or drawn (body + errors drawn per take: cap, back\n"
+	"                      and belt within +-5 cm, gloves and shoes within +-2 cm;\n"
+	"                      host/src/fake/placement.hpp). The output never says.\n"
+	"  --placement-seed N  seed of the drawn placement (default: --seed)\n"
 	"degradation (all off by default):\n"
 	"  --noise-mm S        Gaussian marker noise, sigma per axis in mm\n"
 	"  --dropout P         probability a marker is missing in a frame (0..1)\n"
@@ -71,6 +95,9 @@ const char *kHelp =
 	"  --out FILE          marker JSONL (default '-' = stdout)\n"
 	"  --truth FILE        ground-truth posture JSONL (segment origins are the\n"
 	"                      clip's own joint positions)\n"
+	"  --info FILE         JSON: the body (name, stature), the routine's performed\n"
+	"                      steps and times, the clip's start, the true placement\n"
+	"                      (for the evaluation; never given to the solver)\n"
 	"  --udp A.B.C.D:PORT  also send MARKER_FRAME datagrams, as doppel-capd does\n"
 	"  --realtime          pace the datagrams at the frame rate\n"
 	"  --latency-ms L      box processing latency, exposure to send (default 1)\n"
@@ -101,7 +128,8 @@ int main(int argc, char **argv)
 		       {"--bvh", "--performer", "--take", "--replay", "--seconds", "--fps", "--height", "--arm-scale",
 			"--leg-scale", "--cadence", "--jointmap", "--scale", "--markerset", "--noise-mm",
 			"--dropout", "--occlusion-rate", "--occlusion-s", "--seed", "--out", "--truth",
-			"--udp", "--latency-ms", "--jitter-ms", "--packet-loss", "--box-id"},
+			"--udp", "--latency-ms", "--jitter-ms", "--packet-loss", "--box-id", "--body",
+			"--routine-variant", "--then", "--placement", "--placement-seed", "--info"},
 		       {"--realtime"});
 	if (args.help()) {
 		std::fputs(kHelp, stdout);
@@ -125,6 +153,8 @@ int main(int argc, char **argv)
 	double jitterMs = args.num("--jitter-ms", 0.0, 0.0, 1000.0);
 	double packetLoss = args.num("--packet-loss", 0.0, 0.0, 1.0);
 	int boxId = static_cast<int>(args.integer("--box-id", 1, 0, 65535));
+	const uint64_t placementSeed =
+		static_cast<uint64_t>(args.integer("--placement-seed", static_cast<long long>(so.seed), 0, 1000000000000000LL));
 	if (!args.error().empty()) {
 		std::fprintf(stderr, "doppel-fake: %s\n", args.error().c_str());
 		return 2;
@@ -172,8 +202,49 @@ int main(int argc, char **argv)
 			}
 		}
 	}
+	const bool routine = args.str("--performer", "") == "routine";
+	for (const char *opt : {"--routine-variant", "--then"})
+		if (args.has(opt) && !routine) {
+			std::fprintf(stderr, "doppel-fake: %s: only with --performer routine\n", opt);
+			return 2;
+		}
+	if (args.has("--body") && !routine && !args.has("--bvh")) {
+		std::fprintf(stderr, "doppel-fake: --body: only with --performer routine or --bvh\n");
+		return 2;
+	}
+	if (routine)
+		for (const char *opt : {"--arm-scale", "--leg-scale", "--cadence", "--seconds"})
+			if (args.has(opt)) {
+				std::fprintf(stderr, "doppel-fake: %s: not with --performer routine (its length is the routine's)\n",
+					     opt);
+				return 2;
+			}
+	if (routine && args.has("--body") && args.has("--height")) {
+		std::fprintf(stderr, "doppel-fake: --height: not with --body (the body has its own)\n");
+		return 2;
+	}
+	const std::string placementMode = args.str("--placement", "file");
+	if (placementMode != "file" && placementMode != "body" && placementMode != "drawn") {
+		std::fprintf(stderr, "doppel-fake: --placement: '%s': expected file, body or drawn\n", placementMode.c_str());
+		return 2;
+	}
+	if (args.has("--replay"))
+		for (const char *opt : {"--placement", "--placement-seed", "--body", "--info"})
+			if (args.has(opt)) {
+				std::fprintf(stderr, "doppel-fake: %s: not with --replay (the frames are sent as recorded)\n", opt);
+				return 2;
+			}
+	fake::RoutineVariant variant;
+	if (args.has("--routine-variant")) {
+		try {
+			variant = fake::parseRoutineVariant(args.str("--routine-variant", ""));
+		} catch (const std::invalid_argument &e) {
+			std::fprintf(stderr, "doppel-fake: %s\n", e.what());
+			return 2;
+		}
+	}
 	std::optional<fake::Script> script;
-	if (!args.has("--bvh") && !args.has("--replay") && !take) {
+	if (!args.has("--bvh") && !args.has("--replay") && !take && !routine) {
 		std::string name = args.str("--performer", "idle");
 		script = fake::scriptFromName(name);
 		if (!script) {
@@ -188,8 +259,20 @@ int main(int argc, char **argv)
 	try {
 		solve::MarkerSet set =
 			io::loadMarkerSet(args.str("--markerset", cli::dataPath("markersets/booth13.json")));
-		std::unique_ptr<io::MappedClip> clip;
+		std::unique_ptr<io::MappedClip> clip, thenClip;
 		std::unique_ptr<fake::ScriptedPerformer> performer;
+		std::unique_ptr<fake::RoutineTake> routineTake;
+		std::optional<fake::Body> body;
+		std::unique_ptr<fake::RetargetedClip> retargeted;
+		const std::string dataDir = cli::dataPath("");
+		auto jointMap = [&] {
+			io::JointMap map = io::loadJointMap(args.str("--jointmap", cli::dataPath("jointmaps/cmu.json")));
+			if (scale > 0.0)
+				map.scale = scale;
+			return map;
+		};
+		if (args.has("--body"))
+			body = fake::bodyFromSpec(args.str("--body", ""), jointMap(), dataDir.substr(0, dataDir.size() - 1));
 		std::vector<solve::MarkerFrame> recorded;
 		int frames;
 		double dt;
@@ -218,25 +301,41 @@ int main(int argc, char **argv)
 		} else if (take) {
 			dt = 1.0 / fps;
 			frames = std::max(1, static_cast<int>(take->duration() * fps));
+		} else if (routine) {
+			if (!body) {
+				body.emplace();
+				body->name = "generic";
+				body->skeleton = model::makeSkeleton(sc.body);
+				body->stature = sc.body.stature;
+			}
+			if (args.has("--then")) {
+				const std::string path = args.str("--then", "");
+				thenClip = std::make_unique<io::MappedClip>(io::loadBvh(path), jointMap(), path);
+			}
+			routineTake = std::make_unique<fake::RoutineTake>(body->skeleton, variant, so.seed, thenClip.get(), fps);
+			dt = routineTake->frameTime();
+			frames = routineTake->frameCount();
 		} else if (script) {
 			performer = std::make_unique<fake::ScriptedPerformer>(*script, sc);
 			dt = 1.0 / fps;
 			frames = std::max(1, static_cast<int>(seconds * fps));
 		} else {
-			io::JointMap map =
-				io::loadJointMap(args.str("--jointmap", cli::dataPath("jointmaps/cmu.json")));
-			if (scale > 0.0)
-				map.scale = scale;
 			std::string bvhPath = args.str("--bvh", "");
-			clip = std::make_unique<io::MappedClip>(io::loadBvh(bvhPath), map, bvhPath);
+			clip = std::make_unique<io::MappedClip>(io::loadBvh(bvhPath), jointMap(), bvhPath);
 			frames = clip->frameCount();
 			dt = clip->frameTime();
+			if (body)
+				retargeted = std::make_unique<fake::RetargetedClip>(*clip, body->skeleton);
 		}
 		// Replayed frames are paced (and stamped on the box clock) from
 		// their first frame's time.
 		const double t0 = recorded.empty() ? 0.0 : recorded.front().t;
 		auto poseAt = [&](int i) {
-			assert(clip || performer || take);
+			assert(clip || performer || take || routineTake);
+			if (routineTake)
+				return model::forwardKinematics(routineTake->skeleton(), routineTake->posture(i));
+			if (retargeted)
+				return model::forwardKinematics(body->skeleton, retargeted->posture(i));
 			if (take)
 				return model::forwardKinematics(take->skeleton(), take->posture(i * dt));
 			return clip ? clip->pose(i)
@@ -306,7 +405,60 @@ int main(int argc, char **argv)
 				}
 			}
 		};
-		fake::MarkerSynth synth(set, so);
+		// Where the markers are worn (synthesis only; the output names the
+		// file's marker set, as a booth's box does).
+		std::optional<fake::Placement> placement;
+		if (recorded.empty() && placementMode != "file") {
+			const model::Skeleton &wearer = routineTake ? routineTake->skeleton()
+						       : body	     ? body->skeleton
+						       : take	     ? take->skeleton()
+						       : performer   ? performer->skeleton()
+								     : clip->skeleton();
+			placement = placementMode == "drawn" ? fake::drawPlacement(wearer, set, placementSeed)
+							     : fake::nominalPlacement(wearer, set);
+		}
+		std::unique_ptr<io::OutputFile> infoFile;
+		if (args.has("--info")) {
+			infoFile = std::make_unique<io::OutputFile>(args.str("--info", ""));
+			std::ostream &o = infoFile->stream();
+			char buf[256];
+			o << "{\"format\":\"doppel-fake-info\",\"version\":1";
+			if (body) {
+				std::snprintf(buf, sizeof buf, ",\"body\":{\"name\":\"%s\",\"stature\":%.4f}", body->name.c_str(),
+					      body->stature);
+				o << buf;
+			}
+			std::snprintf(buf, sizeof buf, ",\"frame_time\":%.9f,\"frames\":%d", dt, frames);
+			o << buf;
+			if (routineTake) {
+				const fake::RoutinePerformer &r = routineTake->routine();
+				std::snprintf(buf, sizeof buf, ",\"routine\":{\"variant\":\"%s\",\"seed\":%llu,\"duration\":%.4f,\"steps\":[",
+					      fake::routineVariantName(variant).c_str(), static_cast<unsigned long long>(so.seed),
+					      r.duration());
+				o << buf;
+				for (size_t k = 0; k < r.steps().size(); ++k) {
+					const auto &st = r.steps()[k];
+					std::snprintf(buf, sizeof buf, "%s{\"step\":\"%s\",\"start\":%.4f,\"end\":%.4f,\"partial\":%s,\"range\":%.3f}",
+						      k ? "," : "", std::string(solve::routineStep(st.step).name).c_str(), st.start,
+						      st.end, st.partial ? "true" : "false", st.rangeScale);
+					o << buf;
+				}
+				o << "]}";
+				if (thenClip) {
+					std::snprintf(buf, sizeof buf, ",\"clip\":{\"start\":%.6f,\"first_frame\":%d,\"frames\":%d}",
+						      routineTake->clipStart(), routineTake->clipFirstFrame(), thenClip->frameCount());
+					o << buf;
+				}
+			}
+			o << ",\"placement\":{\"mode\":\"" << placementMode << "\"";
+			if (placement) {
+				std::snprintf(buf, sizeof buf, ",\"seed\":%llu,", static_cast<unsigned long long>(placementSeed));
+				std::string pj = fake::placementJson(*placement);
+				o << buf << pj.substr(1, pj.size() - 2);
+			}
+			o << "}}\n";
+		}
+		fake::MarkerSynth synth(placement ? fake::wornMarkerSet(set, *placement) : set, so);
 		for (int i = 0; i < frames; ++i) {
 			solve::MarkerFrame mf;
 			double t;
@@ -348,7 +500,8 @@ int main(int argc, char **argv)
 				     std::strerror(lastSendError));
 			return 1;
 		}
-		for (auto [file, option] : {std::pair{outFile.get(), "--out"}, std::pair{truthFile.get(), "--truth"}}) {
+		for (auto [file, option] : {std::pair{outFile.get(), "--out"}, std::pair{truthFile.get(), "--truth"},
+					    std::pair{infoFile.get(), "--info"}}) {
 			if (!file)
 				continue;
 			try {

@@ -50,6 +50,13 @@ endforeach()
 foreach(exe doppel-fake doppel-solve doppel-eval doppel-body-shape)
   target_compile_definitions(${exe} PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endforeach()
+# doppel-eval-calibration: the performer-calibration evaluation (issue 12);
+# it runs doppel-solve as a program.
+add_executable(doppel-eval-calibration apps/doppel_eval_calibration.cpp)
+target_link_libraries(doppel-eval-calibration PRIVATE doppel::fake doppel::io doppel::solve doppel::model)
+target_compile_definitions(doppel-eval-calibration PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+doppel_warnings(doppel-eval-calibration)
+add_dependencies(doppel-eval-calibration doppel-solve)
 
 doppel_add_benchmark(bench_solve SOURCES bench/bench_solve.cpp LIBS doppel::fake doppel::io doppel::solve)
 if(TARGET bench_solve)

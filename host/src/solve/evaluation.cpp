@@ -58,6 +58,94 @@ ErrorStats originErrors(const std::vector<Origins> &truth, const std::vector<Ori
 	return st;
 }
 
+const char *jointGroupName(JointGroup g)
+{
+	static const char *const kNames[kJointGroupCount] = {"hips",   "knees",  "ankles", "shoulders",
+							     "elbows", "wrists", "head"};
+	return kNames[static_cast<int>(g)];
+}
+
+std::vector<int> jointGroupSegments(JointGroup g)
+{
+	using namespace model;
+	switch (g) {
+	case JointGroup::Hips:
+		return {kLThigh, kRThigh};
+	case JointGroup::Knees:
+		return {kLShin, kRShin};
+	case JointGroup::Ankles:
+		return {kLFoot, kRFoot};
+	case JointGroup::Shoulders:
+		return {kLUpperArm, kRUpperArm};
+	case JointGroup::Elbows:
+		return {kLForearm, kRForearm};
+	case JointGroup::Wrists:
+		return {kLHand, kRHand};
+	case JointGroup::Head:
+		return {kHead};
+	}
+	return {};
+}
+
+void GroupErrors::add(const Origins &truth, const Origins &solved)
+{
+	++frames_;
+	for (int s = 0; s < model::kSegmentCount; ++s)
+		pooled_.push_back(static_cast<float>(glm::length(truth[s] - solved[s])));
+	for (int g = 0; g < kJointGroupCount; ++g)
+		for (int s : jointGroupSegments(static_cast<JointGroup>(g)))
+			groups_[g].push_back(static_cast<float>(glm::length(truth[s] - solved[s])));
+}
+
+void GroupErrors::add(const std::vector<Origins> &truth, const std::vector<Origins> &solved)
+{
+	assert(truth.size() == solved.size());
+	for (size_t i = 0; i < truth.size(); ++i)
+		add(truth[i], solved[i]);
+}
+
+void GroupErrors::merge(const GroupErrors &o)
+{
+	frames_ += o.frames_;
+	pooled_.insert(pooled_.end(), o.pooled_.begin(), o.pooled_.end());
+	for (int g = 0; g < kJointGroupCount; ++g)
+		groups_[g].insert(groups_[g].end(), o.groups_[g].begin(), o.groups_[g].end());
+}
+
+namespace {
+
+GroupFigures figuresOf(const std::vector<float> &errors)
+{
+	GroupFigures f;
+	std::vector<double> v(errors.begin(), errors.end());
+	f.count = v.size();
+	f.median = quantile(v, 0.5);
+	f.p95 = quantile(v, 0.95);
+	return f;
+}
+
+} // namespace
+
+GroupFigures GroupErrors::group(JointGroup g) const { return figuresOf(groups_[static_cast<int>(g)]); }
+GroupFigures GroupErrors::pooled() const { return figuresOf(pooled_); }
+
+std::string GroupErrors::table(const std::string &indent) const
+{
+	std::string out;
+	char buf[160];
+	for (int g = 0; g < kJointGroupCount; ++g) {
+		GroupFigures f = group(static_cast<JointGroup>(g));
+		std::snprintf(buf, sizeof buf, "%s%-10s median %6.2f cm  p95 %6.2f cm\n", indent.c_str(),
+			      jointGroupName(static_cast<JointGroup>(g)), f.median * 100.0, f.p95 * 100.0);
+		out += buf;
+	}
+	GroupFigures f = pooled();
+	std::snprintf(buf, sizeof buf, "%s%-10s median %6.2f cm  p95 %6.2f cm  (all 20 segment origins)\n",
+		      indent.c_str(), "pooled", f.median * 100.0, f.p95 * 100.0);
+	out += buf;
+	return out;
+}
+
 Origins withTrueSwivel(const Origins &truth, const Origins &solved)
 {
 	using namespace model;

@@ -59,8 +59,9 @@ cat "$tmp/out"
 check "eval --true-swivel" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/s.jsonl" --true-swivel
 cat "$tmp/out"
 cp "$tmp/out" "$tmp/swivel.txt"
-check "true swivel p95 <= p95" awk '/p95/ { v = $0; sub(/.*p95 /, "", v); sub(/ cm.*/, "", v); p[NR] = v + 0 }
-	END { exit !(NR == 2 && p[2] <= p[1]) }' "$tmp/swivel.txt"
+# (the joint-group table's lines in between are indented.)
+check "true swivel p95 <= p95" awk '/^doppel-eval:.*p95/ { v = $0; sub(/.*p95 /, "", v); sub(/ cm.*/, "", v); p[++n] = v + 0 }
+	END { exit !(n == 2 && p[2] <= p[1]) }' "$tmp/swivel.txt"
 check "exported BVH re-imports" "$bin/doppel-fake" --bvh "$tmp/s.bvh" --jointmap tests/fixtures/host/doppel_jointmap.json --out /dev/null
 check "exported BVH has 20 joints" sh -c "test \$(grep -c -E '^[[:space:]]*(ROOT|JOINT) ' '$tmp/s.bvh') = 20"
 check "exported BVH at 120 fps" grep -q "Frame Time: 0.00833" "$tmp/s.bvh"

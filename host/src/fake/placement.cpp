@@ -101,7 +101,9 @@ Placement drawPlacement(const Skeleton &body, const solve::MarkerSet &set, uint6
 			Quat tilt(1.0, 0.0, 0.0, 0.0);
 			if (arc > 1e-12) {
 				const Vec3 axis = glm::normalize(glm::cross(Vec3(0.0, 1.0, 0.0), Vec3(dx, 0.0, dz)));
-				tilt = glm::angleAxis(arc / radius, axis);
+				// The centroid travels the arc (its sideways and forward
+				// shift stays within it).
+				tilt = glm::angleAxis(arc / (radius + kCapLift), axis);
 			}
 			c.worn = centre + tilt * Vec3(0.0, radius + kCapLift, 0.0);
 			const double twist = tw * r.capTwistDeg;

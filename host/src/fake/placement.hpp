@@ -19,7 +19,7 @@
 // issue 12 (what a booth varies):
 //  - cap: anywhere on the top of the head within +-capRange along X and Z,
 //    following the crown (a sphere of radius 0.055 H under the vertex: the
-//    cap tilts with the scalp) and turned about its normal by up to
+//    cap tilts with the scalp; the arc is the centroid's) and turned about its normal by up to
 //    +-capTwistDeg;
 //  - upper back and belt: within +-range along X and Y on the back, +-1 cm
 //    in depth (clothing), turned about the back's normal (Z) by up to

@@ -190,6 +190,12 @@ Posture RoutinePerformer::posture(double t) const
 			swingWeight = w;
 			// Weight over the standing foot.
 			sway = (swingSide == 0 ? -1.0 : 1.0) * 0.8 * std::abs(sk.offset[kLThigh].x) * w;
+			// The pelvis comes down as it moves over the standing foot, so
+			// that leg keeps its length and the foot stays planted.
+			{
+				const double v = legLength_ * 0.995;
+				root.y -= v - std::sqrt(v * v - sway * sway);
+			}
 			if (s.partial || u < 0.6) {
 				const double ph = std::sin(tau * 2.0 * (s.partial ? u : u / 0.6));
 				const double phi = A * (ph > 0.0 ? 35.0 : 20.0) * kDeg * ph; // forward, back
@@ -221,11 +227,13 @@ Posture RoutinePerformer::posture(double t) const
 	for (int s = 0; s < 2; ++s) {
 		const int thigh = kLThigh + 4 * s;
 		const Vec3 hipLocal = sk.offset[thigh];
-		Vec3 ankle = Vec3(root.x, ankleHeight_, root.z) + heading * Vec3(hipLocal.x, 0.0, hipLocal.z);
+		// Feet planted under the hips of the neutral stance (the pelvis
+		// sways over them).
+		Vec3 ankle = Vec3(0.0, ankleHeight_, 0.0) + heading * Vec3(hipLocal.x, 0.0, hipLocal.z);
 		if (s == swingSide && swingWeight > 0.0) {
 			const double reach = variant_.bentKnees ? reachAt(glm::length(sk.offset[thigh + 1]),
 									    glm::length(sk.offset[thigh + 2]), kneeBend_)
-								: legLength_ * 0.999;
+								: (glm::length(sk.offset[thigh + 1]) + glm::length(sk.offset[thigh + 2])) * 0.999;
 			const Vec3 swing = pose.position[thigh] + pelvisR * (swingDir * reach);
 			ankle = ankle + (swing - ankle) * swingWeight;
 		}
@@ -248,7 +256,7 @@ Posture RoutinePerformer::posture(double t) const
 		if (armWeight > 0.0) {
 			const double reach = variant_.bentArms ? reachAt(glm::length(sk.offset[upper + 1]),
 									   glm::length(sk.offset[upper + 2]), elbowBend_)
-							       : armLength_ * 0.998;
+							       : (glm::length(sk.offset[upper + 1]) + glm::length(sk.offset[upper + 2])) * 0.998;
 			const Vec3 dir(out * std::cos(circleCone), std::sin(circleCone) * std::sin(circleAngle),
 				       std::sin(circleCone) * std::cos(circleAngle));
 			const Vec3 circle = shoulder + chestR * (dir * reach);

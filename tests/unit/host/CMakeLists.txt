@@ -49,3 +49,6 @@ else()
 endif()
 set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+# Issue 12's evaluation harness: the routine performer, placement draws,
+# retargeting, bodies and split (host/src/fake), and the driver end to end.
+doppel_add_gtest(host_fake_routine_test SOURCES fake_routine_test.cpp LIBS doppel::fake doppel::io LABELS host)

@@ -546,7 +546,25 @@ int main(int argc, char **argv)
 				}
 			}
 		}
-		json += "}}\n";
+		json += "},\"runs\":[";
+		for (size_t i = 0; i < runs.size(); ++i) {
+			const Run &r = runs[i];
+			char buf[256];
+			std::snprintf(buf, sizeof buf,
+				      "%s{\"mode\":\"%s\",\"clip\":\"%s\",\"body\":\"%s\",\"ok\":%s,\"stature_true\":%.4f,"
+				      "\"stature_solved\":",
+				      i ? "," : "", S.modes[r.mode].c_str(), S.clipNames[r.clip].c_str(),
+				      S.bodies[r.body].name.c_str(), r.ok ? "true" : "false", r.trueStature);
+			json += buf;
+			if (std::isnan(r.solvedStature))
+				json += "null";
+			else {
+				std::snprintf(buf, sizeof buf, "%.4f", r.solvedStature);
+				json += buf;
+			}
+			json += ",\"errors\":" + jsonFigures(r.errors) + "}";
+		}
+		json += "]}\n";
 		if (args.has("--json")) {
 			io::OutputFile f(args.str("--json", ""));
 			f.stream() << json;

@@ -52,3 +52,7 @@ set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
 # Issue 12's evaluation harness: the routine performer, placement draws,
 # retargeting, bodies and split (host/src/fake), and the driver end to end.
 doppel_add_gtest(host_fake_routine_test SOURCES fake_routine_test.cpp LIBS doppel::fake doppel::io LABELS host)
+add_test(NAME host_eval_calibration_test
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_calibration_test.sh $<TARGET_FILE_DIR:doppel-fake>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_eval_calibration_test PROPERTIES TIMEOUT 120 LABELS host)

@@ -68,7 +68,8 @@ const char *kHelp =
 	"  --ungated LIST       clips reported but not pooled or gated (default 140_03)\n"
 	"  --modes LIST         quick and/or full (default quick,full)\n"
 	"  --variant V          the full mode's routine variant (default full; see\n"
-	"                       doppel-fake --routine-variant)\n"
+	"                       doppel-fake --routine-variant), or stranger: skips,\n"
+	"                       partial steps and bent limbs drawn per take\n"
 	"  --placement P        drawn (default), body or file (doppel-fake --placement)\n"
 	"  --noise-mm S         marker noise (default 1)\n"
 	"  --dropout P          marker dropout probability (default 0)\n"
@@ -104,6 +105,7 @@ struct Run {
 	solve::GroupErrors errors;
 	double trueStature = 0.0, solvedStature = std::nan("");
 	double calibSeconds = 0.0;
+	std::string variant; // as performed
 };
 
 std::vector<std::string> splitList(const std::string &s, char sep)
@@ -180,7 +182,7 @@ struct Setup {
 	solve::MarkerSet set;
 	std::string markerSetPath, solver, work;
 	std::vector<std::string> solverArgs;
-	bool routineWindow = true, reportStature = false, keepFiles = false;
+	bool routineWindow = true, reportStature = false, keepFiles = false, stranger = false;
 };
 
 void perform(const Setup &S, Run &r, int index)
@@ -191,7 +193,10 @@ void perform(const Setup &S, Run &r, int index)
 	// Quick and full takes of one body and clip share the placement, the
 	// routine's draws and the noise: they differ only in what is performed.
 	const uint64_t takeSeed = mix(mix(S.seed, static_cast<uint64_t>(r.body) + 1), static_cast<uint64_t>(r.clip) + 1);
-	fake::RoutineVariant variant = S.modes[r.mode] == "quick" ? fake::parseRoutineVariant("quick") : S.fullVariant;
+	fake::RoutineVariant variant = S.modes[r.mode] == "quick" ? fake::parseRoutineVariant("quick")
+				       : S.stranger			  ? fake::strangerVariant(mix(takeSeed, 4))
+									  : S.fullVariant;
+	r.variant = fake::routineVariantName(variant);
 	fake::RoutineTake take(body.skeleton, variant, takeSeed, &clip, 0.0);
 	fake::SynthOptions so;
 	so.noiseMm = S.noiseMm;
@@ -361,8 +366,10 @@ int main(int argc, char **argv)
 	for (const auto &m : S.modes)
 		if (m != "quick" && m != "full")
 			return usage("--modes: '" + m + "': expected quick or full");
+	S.stranger = args.str("--variant", "") == "stranger";
 	try {
-		S.fullVariant = fake::parseRoutineVariant(args.str("--variant", "full"));
+		if (!S.stranger)
+			S.fullVariant = fake::parseRoutineVariant(args.str("--variant", "full"));
 	} catch (const std::invalid_argument &e) {
 		return usage(std::string("--variant") + (e.what() + std::strlen("--routine-variant")));
 	}
@@ -477,7 +484,9 @@ int main(int argc, char **argv)
 		for (int m = 0; m < static_cast<int>(S.modes.size()); ++m) {
 			const bool quick = S.modes[m] == "quick";
 			std::printf("\n%s (%s):\n", quick ? "quick start" : "full routine",
-				    quick ? "stand still only" : fake::routineVariantName(S.fullVariant).c_str());
+				    quick      ? "stand still only"
+				    : S.stranger ? "stranger: a variant drawn per take"
+						 : fake::routineVariantName(S.fullVariant).c_str());
 			std::printf("  %-18s %6s | pooled median    p95 | medians: hips knees ankles should elbows wrists  head | stature err %%: median   max\n",
 				    "clip", "frames");
 			solve::GroupErrors all;
@@ -549,11 +558,11 @@ int main(int argc, char **argv)
 		json += "},\"runs\":[";
 		for (size_t i = 0; i < runs.size(); ++i) {
 			const Run &r = runs[i];
-			char buf[256];
+			char buf[512];
 			std::snprintf(buf, sizeof buf,
-				      "%s{\"mode\":\"%s\",\"clip\":\"%s\",\"body\":\"%s\",\"ok\":%s,\"stature_true\":%.4f,"
-				      "\"stature_solved\":",
-				      i ? "," : "", S.modes[r.mode].c_str(), S.clipNames[r.clip].c_str(),
+				      "%s{\"mode\":\"%s\",\"variant\":\"%s\",\"clip\":\"%s\",\"body\":\"%s\",\"ok\":%s,"
+				      "\"stature_true\":%.4f,\"stature_solved\":",
+				      i ? "," : "", S.modes[r.mode].c_str(), r.variant.c_str(), S.clipNames[r.clip].c_str(),
 				      S.bodies[r.body].name.c_str(), r.ok ? "true" : "false", r.trueStature);
 			json += buf;
 			if (std::isnan(r.solvedStature))

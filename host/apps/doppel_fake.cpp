@@ -56,7 +56,8 @@ const char *kHelp =
 	"  --routine-variant V routine: full (default), quick (stand still only), or a\n"
 	"                      comma-separated list of skip=STEP, partial=STEP,\n"
 	"                      bent-arms, bent-knees (STEP: stand, head, trunk, arms,\n"
-	"                      left-leg, right-leg, squat)\n"
+	"                      left-leg, right-leg, squat), or stranger: skips, partial\n"
+	"                      steps and bent limbs drawn from --seed (--info says which)\n"
 	"  --then CLIP.bvh     routine: then perform this clip, retargeted onto the body\n"
 	"                      (its joint rotations, the body's bone lengths); the take\n"
 	"                      runs at the clip's frame rate\n"
@@ -237,7 +238,8 @@ int main(int argc, char **argv)
 	fake::RoutineVariant variant;
 	if (args.has("--routine-variant")) {
 		try {
-			variant = fake::parseRoutineVariant(args.str("--routine-variant", ""));
+			const std::string v = args.str("--routine-variant", "");
+			variant = v == "stranger" ? fake::strangerVariant(so.seed) : fake::parseRoutineVariant(v);
 		} catch (const std::invalid_argument &e) {
 			std::fprintf(stderr, "doppel-fake: %s\n", e.what());
 			return 2;

@@ -106,6 +106,20 @@ std::string routineVariantName(const RoutineVariant &v)
 	return out.empty() ? "full" : out;
 }
 
+RoutineVariant strangerVariant(uint64_t seed)
+{
+	std::mt19937_64 rng(seed * 0xa0761d6478bd642full + 0xe7037ed1a0b428dbull);
+	std::uniform_real_distribution<double> uni(0.0, 1.0);
+	RoutineVariant v;
+	for (int i = 1; i < solve::kRoutineStepCount; ++i) {
+		const double a = uni(rng), b = uni(rng);
+		v.how[i] = a < 0.1 ? StepHow::Skipped : b < 0.15 ? StepHow::Partial : StepHow::Full;
+	}
+	v.bentArms = uni(rng) < 0.3;
+	v.bentKnees = uni(rng) < 0.3;
+	return v;
+}
+
 RoutinePerformer::RoutinePerformer(const Skeleton &body, const RoutineVariant &variant, uint64_t seed)
     : body_(body), variant_(variant)
 {

@@ -46,6 +46,11 @@ struct RoutineVariant {
 // std::invalid_argument "--routine-variant: ..." naming the bad item.
 RoutineVariant parseRoutineVariant(const std::string &text);
 std::string routineVariantName(const RoutineVariant &v);
+// A stranger's routine, drawn from @seed: each of steps 2-7 skipped with
+// probability 0.1 and otherwise done partially with probability 0.15; bent
+// elbows in the circles and bent knees in the swings each with probability
+// 0.3 (the "stranger" variant of doppel-fake and doppel-eval-calibration).
+RoutineVariant strangerVariant(uint64_t seed);
 
 struct PerformedStep {
 	solve::RoutineStep step;

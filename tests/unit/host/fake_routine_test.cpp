@@ -312,6 +312,27 @@ TEST(RoutinePerformer, StepsTimesAndVariants)
 	EXPECT_NE(full.duration(), fake::RoutinePerformer(b.skeleton, {}, 4).duration());
 	EXPECT_EQ(fake::routineVariantName(fake::parseRoutineVariant("partial=head,skip=arms,bent-knees")),
 		  "partial=head,skip=arms,bent-knees");
+	// Strangers: every step but the first is sometimes skipped or partial;
+	// bent limbs happen; the quick start is never drawn.
+	std::array<int, solve::kRoutineStepCount> skips{}, partials{};
+	int bentArms = 0, bentKnees = 0;
+	for (uint64_t seed = 1; seed <= 400; ++seed) {
+		const fake::RoutineVariant v = fake::strangerVariant(seed);
+		EXPECT_FALSE(v.quick);
+		for (int i = 0; i < solve::kRoutineStepCount; ++i) {
+			skips[i] += v.how[i] == fake::StepHow::Skipped;
+			partials[i] += v.how[i] == fake::StepHow::Partial;
+		}
+		bentArms += v.bentArms;
+		bentKnees += v.bentKnees;
+	}
+	EXPECT_EQ(skips[0] + partials[0], 0);
+	for (int i = 1; i < solve::kRoutineStepCount; ++i) {
+		EXPECT_GT(skips[i], 15) << i;
+		EXPECT_GT(partials[i], 20) << i;
+	}
+	EXPECT_GT(bentArms, 80);
+	EXPECT_GT(bentKnees, 80);
 	for (const char *bad : {"", "skip=neck", "skip", "lazy", "partial=", "bent-arms,,x"})
 		EXPECT_THROW(fake::parseRoutineVariant(bad), std::invalid_argument) << bad;
 }

@@ -129,8 +129,8 @@ uint64_t mix(uint64_t a, uint64_t b)
 }
 
 // Runs @argv, stdout to /dev/null, stderr to @errPath. Returns the exit
-// status, or -1 when it could not start or was killed.
-int runProgram(const std::vector<std::string> &argv, const std::string &errPath)
+// status, or -1 when it could not start or was killed (@why says which).
+int runProgram(const std::vector<std::string> &argv, const std::string &errPath, std::string *why)
 {
 	std::vector<char *> cargs;
 	for (const auto &a : argv)
@@ -143,12 +143,20 @@ int runProgram(const std::vector<std::string> &argv, const std::string &errPath)
 	pid_t pid = 0;
 	int rc = posix_spawn(&pid, cargs[0], &fa, nullptr, cargs.data(), environ);
 	posix_spawn_file_actions_destroy(&fa);
-	if (rc != 0)
+	if (rc != 0) {
+		*why = "could not start: " + std::string(std::strerror(rc));
 		return -1;
+	}
 	int status = 0;
 	while (waitpid(pid, &status, 0) < 0)
-		if (errno != EINTR)
+		if (errno != EINTR) {
+			*why = "lost: " + std::string(std::strerror(errno));
 			return -1;
+		}
+	if (WIFSIGNALED(status))
+		*why = "killed by signal " + std::to_string(WTERMSIG(status));
+	else if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+		*why = "could not run (exit 127)";
 	return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -236,10 +244,11 @@ void perform(const Setup &S, Run &r, int index)
 	if (S.reportStature)
 		argv.insert(argv.end(), {"--calibration-report", report});
 	argv.insert(argv.end(), S.solverArgs.begin(), S.solverArgs.end());
-	const int rc = runProgram(argv, err);
+	std::string why;
+	const int rc = runProgram(argv, err, &why);
 	const std::string errText = readText(err);
 	if (rc != 0) {
-		r.error = "doppel-solve exited " + std::to_string(rc) + ": " + lastLine(errText);
+		r.error = S.solver + (rc < 0 ? " " + why : " exited " + std::to_string(rc)) + ": " + lastLine(errText);
 		return;
 	}
 	try {

@@ -34,6 +34,8 @@
 #include "io/marker_set_file.hpp"
 #include "io/posture_jsonl.hpp"
 
+#include <nlohmann/json.hpp>
+
 using namespace doppel;
 
 namespace {
@@ -91,7 +93,8 @@ const char *kHelp =
 	"  --dropout P         probability a marker is missing in a frame (0..1)\n"
 	"  --occlusion-rate R  occlusions per marker per second\n"
 	"  --occlusion-s S     length of each occlusion in seconds (default 0.2)\n"
-	"  --seed N            random seed (default 1)\n"
+	"  --seed N            random seed: noise, the routine's speed, ranges and\n"
+	"                      pauses, the drawn placement (default 1)\n"
 	"outputs:\n"
 	"  --out FILE          marker JSONL (default '-' = stdout)\n"
 	"  --truth FILE        ground-truth posture JSONL (segment origins are the\n"
@@ -426,9 +429,8 @@ int main(int argc, char **argv)
 			char buf[256];
 			o << "{\"format\":\"doppel-fake-info\",\"version\":1";
 			if (body) {
-				std::snprintf(buf, sizeof buf, ",\"body\":{\"name\":\"%s\",\"stature\":%.4f}", body->name.c_str(),
-					      body->stature);
-				o << buf;
+				std::snprintf(buf, sizeof buf, ",\"stature\":%.4f}", body->stature);
+				o << ",\"body\":{\"name\":" << nlohmann::json(body->name).dump() << buf;
 			}
 			std::snprintf(buf, sizeof buf, ",\"frame_time\":%.9f,\"frames\":%d", dt, frames);
 			o << buf;

@@ -311,7 +311,7 @@ int main(int argc, char **argv)
 				body.emplace();
 				body->name = "generic";
 				body->skeleton = model::makeSkeleton(sc.body);
-				body->stature = sc.body.stature;
+				body->stature = fake::standingStature(body->skeleton);
 			}
 			if (args.has("--then")) {
 				const std::string path = args.str("--then", "");

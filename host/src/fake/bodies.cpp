@@ -11,7 +11,6 @@
 #include "io/bvh.hpp"
 #include "io/input_error.hpp"
 #include "io/json_util.hpp"
-#include "model/body_shape.hpp"
 
 namespace doppel::fake {
 
@@ -48,6 +47,14 @@ void chainTips(Skeleton &s)
 }
 
 } // namespace
+
+double standingStature(const Skeleton &s)
+{
+	const Pose pose = forwardKinematics(s, Posture{});
+	const double vertex = pose.position[kHead].y + s.tip[kHead].y;
+	const double toes = std::min(pose.position[kLToe].y, pose.position[kRToe].y);
+	return vertex - toes;
+}
 
 Body syntheticBody(uint64_t seed)
 {
@@ -99,13 +106,11 @@ Body syntheticBody(uint64_t seed)
 		s.tip[th + 3] *= toes;
 	}
 	chainTips(s);
-	double h = 0.0;
-	bodyShapeOf(s, &h);
-	scaleSkeleton(s, stature / h);
+	scaleSkeleton(s, stature / standingStature(s));
 	Body b;
 	b.name = "synthetic:" + std::to_string(seed);
 	b.skeleton = s;
-	bodyShapeOf(b.skeleton, &b.stature);
+	b.stature = standingStature(s);
 	return b;
 }
 
@@ -117,11 +122,10 @@ Body bvhBody(const std::string &path, const io::JointMap &map, const std::string
 	Body b;
 	b.name = name.empty() ? path : name;
 	b.skeleton = clip.skeleton();
-	try {
-		bodyShapeOf(b.skeleton, &b.stature);
-	} catch (const std::invalid_argument &e) {
-		throw io::InputError(path + ": " + e.what());
-	}
+	b.stature = standingStature(b.skeleton);
+	if (!(b.stature > 0.5) || !(b.stature < 3.0))
+		throw io::InputError(path + ": not a standing body: the head's tip is " + std::to_string(b.stature) +
+				     " m above the toes in the rest pose (at the joint map's scale)");
 	return b;
 }
 

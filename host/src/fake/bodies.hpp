@@ -10,8 +10,8 @@
 // uniform in 0.90 - 1.10 (spine to chest, chest to neck, neck to vertex,
 // shoulder width and height, upper arm, forearm, hand, hip width, hip depth,
 // thigh, shin, foot, toes; the left and right side differ by up to 1 %); and
-// finally the whole skeleton rescaled so its stature (bodyShapeOf) is the
-// drawn one. Deterministic for a seed.
+// finally the whole skeleton rescaled so its stature (standingStature) is
+// the drawn one. Deterministic for a seed.
 #pragma once
 
 #include <cstdint>
@@ -26,8 +26,15 @@ namespace doppel::fake {
 struct Body {
 	std::string name;        // "cmu:02_06", "synthetic:1001" or the BVH path
 	model::Skeleton skeleton;
-	double stature = 0.0;    // metres: vertex over the floor (model::bodyShapeOf)
+	double stature = 0.0;    // metres: standingStature(skeleton)
 };
+
+// A body's stature as a tape measure gives it in doppel-fake's booth: the
+// vertex (the head's tip) above the floor standing upright in the neutral
+// pose, where doppel-fake's performers stand every body with the toe joints
+// on the floor (y = 0). (model::bodyShapeOf's stature adds a published toe
+// joint height of 0.012 H under the toes: 1.2 % more.)
+double standingStature(const model::Skeleton &skeleton);
 
 // A synthetic body (see above).
 Body syntheticBody(uint64_t seed);

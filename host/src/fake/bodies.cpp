@@ -50,10 +50,17 @@ void chainTips(Skeleton &s)
 
 double standingStature(const Skeleton &s)
 {
-	const Pose pose = forwardKinematics(s, Posture{});
-	const double vertex = pose.position[kHead].y + s.tip[kHead].y;
-	const double toes = std::min(pose.position[kLToe].y, pose.position[kRToe].y);
-	return vertex - toes;
+	// As doppel-fake stands a body: each leg straight under its hip (the
+	// bones' lengths, whatever angle the rest pose gives them), the toe
+	// joint on the floor, the trunk and head as in the rest pose; the two
+	// sides averaged.
+	double legs = 0.0;
+	for (int side = 0; side < 2; ++side) {
+		const int th = kLThigh + 4 * side;
+		legs += 0.5 * (-s.offset[th].y + glm::length(s.offset[th + 1]) + glm::length(s.offset[th + 2]) -
+			       s.offset[th + 3].y);
+	}
+	return legs + s.offset[kAbdomen].y + s.offset[kChest].y + s.offset[kHead].y + s.tip[kHead].y;
 }
 
 Body syntheticBody(uint64_t seed)

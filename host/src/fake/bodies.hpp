@@ -30,10 +30,12 @@ struct Body {
 };
 
 // A body's stature as a tape measure gives it in doppel-fake's booth: the
-// vertex (the head's tip) above the floor standing upright in the neutral
-// pose, where doppel-fake's performers stand every body with the toe joints
-// on the floor (y = 0). (model::bodyShapeOf's stature adds a published toe
-// joint height of 0.012 H under the toes: 1.2 % more.)
+// vertex (the head's tip) above the floor standing upright, each leg
+// straight under its hip and the trunk and head as in the rest pose, with
+// the toe joints on the floor (y = 0), as doppel-fake's performers stand
+// every body. (model::bodyShapeOf's stature adds a published toe joint
+// height of 0.012 H under the toes, 1.2 % more, and takes the head's tip
+// as upright.)
 double standingStature(const model::Skeleton &skeleton);
 
 // A synthetic body (see above).

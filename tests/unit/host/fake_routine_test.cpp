@@ -441,3 +441,19 @@ TEST(RoutineTake, ThenAClipRetargeted)
 	EXPECT_LT(alone.clipStart(), 0.0);
 	EXPECT_EQ(alone.clipFirstFrame(), alone.frameCount());
 }
+
+TEST(Bodies, TrueStatureIsTheStandingVertexHeight)
+{
+	// What a tape measure gives in doppel-fake's booth: the head's tip over
+	// the floor while the routine's performer stands still (its legs at
+	// 99.5 % of their length: a few millimetres lower).
+	const io::JointMap map = cmuMap();
+	for (const char *spec : {"synthetic:1001", "synthetic:1005", "cmu:02_06", "cmu-clip:16_47"}) {
+		const fake::Body b = fake::bodyFromSpec(spec, map, "data");
+		fake::RoutinePerformer r(b.skeleton, fake::parseRoutineVariant("quick"), 1);
+		const model::Pose p = poseAt(r, 0.5);
+		const double vertex = (p.position[model::kHead] + p.rotation[model::kHead] * b.skeleton.tip[model::kHead]).y;
+		EXPECT_LT(vertex, b.stature) << spec;
+		EXPECT_GT(vertex, b.stature - 0.012) << spec;
+	}
+}

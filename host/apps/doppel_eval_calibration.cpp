@@ -23,6 +23,7 @@
 #include <mutex>
 #include <optional>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -84,7 +85,10 @@ const char *kHelp =
 	"                       data/markersets/booth13.json); the placement is drawn\n"
 	"                       around the body, never read from it\n"
 	"  --report-stature     pass --calibration-report FILE to the solver and read\n"
-	"                       its \"stature\" (metres) instead of the stderr summary\n"
+	"                       its \"stature\" (metres, or {\"value\": metres}) instead of\n"
+	"                       the stderr summary; when it lists \"missed\" steps, say\n"
+	"                       per mode how many skipped steps it named, and how many\n"
+	"                       performed ones\n"
 	"output and gates (exit 3 when one fails; full mode and gated clips unless\n"
 	"quick-):\n"
 	"  --per-body           also print one row per body and clip\n"
@@ -106,6 +110,11 @@ struct Run {
 	double trueStature = 0.0, solvedStature = std::nan("");
 	double calibSeconds = 0.0;
 	std::string variant; // as performed
+	// With --report-stature, when the report lists "missed" steps: the
+	// steps skipped (quick start: all but the first), how many of them the
+	// report names as missed, and the performed ones it names.
+	bool haveMissed = false;
+	int skipped = 0, skippedReported = 0, performedReported = 0;
 };
 
 std::vector<std::string> splitList(const std::string &s, char sep)
@@ -275,6 +284,20 @@ void perform(const Setup &S, Run &r, int index)
 			if (!v || !v->is_number())
 				throw io::InputError(report + ": stature: expected a number (metres) or {\"value\": metres}");
 			r.solvedStature = v->get<double>();
+			if (j.contains("missed") && j["missed"].is_array()) {
+				std::set<std::string> missed;
+				for (const auto &m : j["missed"])
+					if (m.is_string()) // "STEP" or "STEP: why"
+						missed.insert(m.get<std::string>().substr(0, m.get<std::string>().find(':')));
+				r.haveMissed = true;
+				for (int i = 0; i < solve::kRoutineStepCount; ++i) {
+					const bool skip = (variant.quick && i > 0) || variant.how[i] == fake::StepHow::Skipped;
+					const bool named = missed.count(std::string(solve::kRoutine[i].name)) != 0;
+					r.skipped += skip;
+					r.skippedReported += skip && named;
+					r.performedReported += !skip && named;
+				}
+			}
 		} else {
 			static const std::regex kStature("stature ([0-9.]+) m");
 			std::smatch m;
@@ -539,6 +562,20 @@ int main(int argc, char **argv)
 				}
 			}
 			row("gated", all, allStature);
+			{
+				int runsWith = 0, skipped = 0, named = 0, wrong = 0;
+				for (const auto &r : runs)
+					if (r.mode == m && r.ok && r.haveMissed) {
+						++runsWith;
+						skipped += r.skipped;
+						named += r.skippedReported;
+						wrong += r.performedReported;
+					}
+				if (runsWith)
+					std::printf("  missed steps: the reports of %d runs name %d of the %d steps skipped, and %d "
+						    "steps performed\n",
+						    runsWith, named, skipped, wrong);
+			}
 			std::printf("  (* reported, not pooled or gated; stature error: solved - true, %% of true)\n");
 			std::printf("  joint groups over the gated clips:\n%s", all.table("    ").c_str());
 			json += "},\"gated\":" + jsonFigures(all) + "}";

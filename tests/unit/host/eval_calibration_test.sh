@@ -67,4 +67,25 @@ cat "$tmp/drawn.txt"
 check "driver: both modes and the group table" sh -c "grep -q '^quick start' '$tmp/drawn.txt' && grep -q '^full routine' '$tmp/drawn.txt' &&
 	test \$(grep -c '^    shoulders ' '$tmp/drawn.txt') = 2"
 check "driver: JSON" grep -q '"format":"doppel-eval-calibration"' "$tmp/r.json"
+# --report-stature: the stature and the missed steps come from the solver's
+# calibration report (a wrapper around doppel-solve writes a fixed one).
+cat >"$tmp/solver" <<WRAP
+#!/bin/sh
+report=
+args=
+while [ \$# -gt 0 ]; do
+	if [ "\$1" = --calibration-report ]; then report=\$2; shift 2; continue; fi
+	args="\$args \$1"; shift
+done
+"$bin/doppel-solve" \$args || exit \$?
+printf '{"stature":{"value":1.2345},"missed":["arms: not seen","squat"]}\\n' >"\$report"
+WRAP
+chmod +x "$tmp/solver"
+check "driver: --report-stature" "$bin/doppel-eval-calibration" --solver "$tmp/solver" --report-stature \
+	--bodies synthetic:1003 --clips 09_01 --modes full --variant skip=arms --json "$tmp/rep.json"
+cp "$tmp/out" "$tmp/rep.txt"
+cat "$tmp/rep.txt"
+check "driver: missed steps compared with the skipped ones" \
+	grep -q "name 1 of the 1 steps skipped, and 1 steps performed" "$tmp/rep.txt"
+check "driver: stature from the report" grep -q '"stature_solved":1.2345' "$tmp/rep.json"
 exit $fail

@@ -9,6 +9,13 @@ add_test(NAME host_cli_test
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(host_cli_test PROPERTIES TIMEOUT 120 LABELS host)
 doppel_add_gtest(host_fake_test SOURCES fake_test.cpp LIBS doppel::fake doppel::io LABELS host)
+# Issue 12's evaluation harness: the routine performer, placement draws,
+# retargeting, bodies and split (host/src/fake), and the driver end to end.
+doppel_add_gtest(host_fake_routine_test SOURCES fake_routine_test.cpp LIBS doppel::fake doppel::io LABELS host)
+add_test(NAME host_eval_calibration_test
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_calibration_test.sh $<TARGET_FILE_DIR:doppel-fake>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_eval_calibration_test PROPERTIES TIMEOUT 120 LABELS host)
 doppel_add_gtest(host_body_shape_test SOURCES body_shape_test.cpp LIBS doppel::io LABELS host)
 doppel_add_gtest(host_physics_collision_test SOURCES physics_collision_test.cpp LIBS doppel::physics SANITIZED LABELS host)
 if(TARGET doppel_ragdoll)
@@ -49,10 +56,3 @@ else()
 endif()
 set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
-# Issue 12's evaluation harness: the routine performer, placement draws,
-# retargeting, bodies and split (host/src/fake), and the driver end to end.
-doppel_add_gtest(host_fake_routine_test SOURCES fake_routine_test.cpp LIBS doppel::fake doppel::io LABELS host)
-add_test(NAME host_eval_calibration_test
-  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_calibration_test.sh $<TARGET_FILE_DIR:doppel-fake>
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(host_eval_calibration_test PROPERTIES TIMEOUT 120 LABELS host)

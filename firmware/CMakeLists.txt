@@ -5,7 +5,7 @@ pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 find_package(PNG REQUIRED)
 
 doppel_add_library(vision
-  SOURCES src/vision/blob.c src/vision/camera.c src/vision/json.c src/vision/calib_json.c
+  SOURCES src/vision/blob.c src/vision/blobfit.c src/vision/camera.c src/vision/json.c src/vision/calib_json.c
           src/vision/recon.c src/vision/hungarian.c src/vision/track.c src/vision/pipeline.c
           src/vision/markerset.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src

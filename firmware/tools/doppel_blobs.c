@@ -28,7 +28,8 @@ static void usage(FILE *f)
 		"  --mask-margin N     hide pixels brighter than threshold - N (default 8)\n"
 		"  --mask-grow N       grow the hidden area by N pixels (default 2)\n"
 		"  --refine N          recompute centroids over the blob box grown by N px\n"
-		"                      with (pixel - background) weights (0..16, default 0)\n"
+		"                      with (pixel - background) weights (0..16, default 1;\n"
+		"                      0 keeps the (pixel - threshold) centroid)\n"
 		"Prints one JSON object per image: {\"image\",\"width\",\"height\",\"blobs\":[...]}.\n");
 }
 

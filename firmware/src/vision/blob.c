@@ -2,6 +2,7 @@
 #include "vision/blob.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,6 +10,8 @@
 #if defined(__SSE2__) && !defined(BLOB_PORTABLE)
 #include <emmintrin.h>
 #endif
+
+#include "vision/blobfit.h"
 
 /* Below this roundness a blob is flagged BLOB_MERGED. */
 #define BLOB_MERGED_ROUNDNESS 0.65
@@ -40,6 +43,8 @@ struct blob_extractor {
 	struct comp *comp;
 	struct run *rows[2]; /* runs of the previous and the current row */
 	struct blob *tmp;    /* blobs passing the filters, before the cap */
+	struct blobfit_pixels fitpx; /* one blob's fit window */
+	double blur_seed;            /* running mean of the fitted blur (px) */
 	uint32_t ncomp;
 	struct blob_stats stats;
 };
@@ -54,6 +59,9 @@ void blob_params_default(struct blob_params *p)
 	p->max_runs = 32768;
 	p->refine_grow = 1;
 	p->background = -1;
+	p->fit = 1;
+	p->fit_grow = 1;
+	p->min_snr = 5.0f;
 }
 
 int blob_mask_create(struct blob_mask **out, int width, int height)
@@ -162,12 +170,16 @@ int blob_extractor_create(struct blob_extractor **out, const struct blob_params 
 	if (width <= 0 || height <= 0 || width > 65535 || height > 65535)
 		return -EINVAL;
 	if (p->max_runs == 0 || p->min_area > p->max_area || p->min_roundness > 1.0f ||
-	    p->refine_grow < 0 || p->refine_grow > 16 || p->background > 255)
+	    p->refine_grow < 0 || p->refine_grow > 16 || p->background > 255 || p->fit < 0 ||
+	    p->fit > 1 || p->fit_grow < 0 || p->fit_grow > 8 || !(p->min_snr >= 0.0f) ||
+	    p->min_snr > 1000.0f)
 		return -EINVAL;
 	ex = calloc(1, sizeof(*ex));
 	if (!ex)
 		return -ENOMEM;
 	ex->p = *p;
+	blobfit_pixels_init(&ex->fitpx);
+	ex->blur_seed = 0.6;
 	ex->width = width;
 	ex->height = height;
 	row_cap = (size_t)width / 2 + 1; /* at most every other pixel starts a run */
@@ -535,9 +547,11 @@ int blob_background_level(const uint8_t *img, int width, int height, size_t stri
 	return 0;
 }
 
-/* Window centroid with (pixel - background) weights; see blob_params. */
+/* Window centroid with (pixel - background) weights; see blob_params.
+ * Also its noise variance per axis (noise sigma on every window pixel)
+ * in b->cov[0] and b->cov[2], which the model fit uses to weigh it. */
 static void refine(const struct blob_extractor *ex, const uint8_t *img, size_t stride,
-		   const struct blob_mask *mask, int bg, struct blob *b)
+		   const struct blob_mask *mask, int bg, double sigma, struct blob *b)
 {
 	int g = ex->p.refine_grow;
 	int x0 = b->x0 - g, y0 = b->y0 - g, x1 = b->x1 + g, y1 = b->y1 + g;
@@ -558,23 +572,355 @@ static void refine(const struct blob_extractor *ex, const uint8_t *img, size_t s
 		}
 	}
 	if (w > 0) {
-		b->x = (double)wx / (double)w;
-		b->y = (double)wy / (double)w;
+		double nx = x1 - x0 + 1, ny = y1 - y0 + 1, W = (double)w;
+		double mx = 0.5 * (x0 + x1), my = 0.5 * (y0 + y1);
+		b->x = (double)wx / W;
+		b->y = (double)wy / W;
+		/* Sum over the window of (x - cx)^2: a rectangle's spread
+		 * plus its offset from the centroid. */
+		b->cov[0] = (float)(sigma * sigma * nx * ny *
+				    ((nx * nx - 1) / 12.0 + (mx - b->x) * (mx - b->x)) / (W * W));
+		b->cov[2] = (float)(sigma * sigma * nx * ny *
+				    ((ny * ny - 1) / 12.0 + (my - b->y) * (my - b->y)) / (W * W));
+	}
+}
+
+void blob_background_stats(const uint8_t *img, int width, int height, size_t stride, int *level,
+			   double *sigma)
+{
+	uint32_t hist[256] = { 0 }, n = 0, acc = 0;
+	int med = 0, mad = 0;
+	double lim, ss = 0.0, cnt = 0.0;
+
+	for (int y = 0; y < height; y += 7)
+		for (int x = (y * 13) % 11; x < width; x += 11) {
+			hist[img[(size_t)y * stride + x]]++;
+			n++;
+		}
+	for (med = 0; med < 256; med++) {
+		acc += hist[med];
+		if (2 * acc >= n)
+			break;
+	}
+	if (med > 255)
+		med = 255;
+	acc = hist[med];
+	for (mad = 0; 2 * acc < n && mad < 255;) {
+		mad++;
+		if (med - mad >= 0)
+			acc += hist[med - mad];
+		if (med + mad <= 255)
+			acc += hist[med + mad];
+	}
+	/* Standard deviation of the sample within 4 robust sigmas. */
+	lim = 4.0 * fmax(1.4826 * mad, 1.0);
+	for (int v = 0; v < 256; v++)
+		if (fabs((double)(v - med)) <= lim) {
+			ss += (double)hist[v] * (v - med) * (v - med);
+			cnt += hist[v];
+		}
+	*level = med;
+	*sigma = fmax(cnt > 0 ? sqrt(ss / cnt) : 0.0, 0.29);
+}
+
+/* Per-frame context of the model fits. */
+struct fitctx {
+	const uint8_t *img;
+	size_t stride;
+	const struct blob_mask *mask;
+	int bg;
+	double sigma;
+};
+
+/* Gathers blob i's fit window into ex->fitpx: the box grown by fit_grow and
+ * clipped to the frame, without hidden or saturated pixels and without the
+ * boxes (grown by 1) of the other blobs. Also the window's weighted
+ * moments (for the seeds of the cut and pair models). 0 or -1 (too big). */
+static int fit_gather(struct blob_extractor *ex, const struct fitctx *c, const struct blob *bl,
+		      int n, int i, double mom[5])
+{
+	const struct blob *b = &bl[i];
+	struct blobfit_pixels *px = &ex->fitpx;
+	int g = ex->p.fit_grow;
+	int x0 = b->x0 - g, y0 = b->y0 - g, x1 = b->x1 + g, y1 = b->y1 + g;
+	int near[16], nnear = 0;
+	double w = 0, wx = 0, wy = 0, wxx = 0, wyy = 0, wxy = 0;
+
+	if (x0 < 0) x0 = 0;
+	if (y0 < 0) y0 = 0;
+	if (x1 > ex->width - 1) x1 = ex->width - 1;
+	if (y1 > ex->height - 1) y1 = ex->height - 1;
+	if ((x1 - x0 + 1) * (y1 - y0 + 1) > BLOBFIT_MAX_PIXELS)
+		return -1;
+	for (int k = 0; k < n && nnear < 16; k++)
+		if (k != i && bl[k].x1 + 1 >= x0 && bl[k].x0 - 1 <= x1 && bl[k].y1 + 1 >= y0 &&
+		    bl[k].y0 - 1 <= y1)
+			near[nnear++] = k;
+	px->n = 0;
+	for (int y = y0; y <= y1; y++) {
+		const uint8_t *row = c->img + (size_t)y * c->stride;
+		for (int x = x0; x <= x1; x++) {
+			int v = row[x], skip = v == 255;
+			if (c->mask && !c->mask->allow[(size_t)y * ex->width + x])
+				skip = 1;
+			for (int k = 0; k < nnear && !skip; k++) {
+				const struct blob *o = &bl[near[k]];
+				skip = x >= o->x0 - 1 && x <= o->x1 + 1 && y >= o->y0 - 1 && y <= o->y1 + 1;
+			}
+			if (skip)
+				continue;
+			px->x[px->n] = (float)x;
+			px->y[px->n] = (float)y;
+			px->v[px->n] = (float)v;
+			px->n++;
+			if (v > c->bg) {
+				double q = v - c->bg;
+				w += q;
+				wx += q * x;
+				wy += q * y;
+				wxx += q * x * x;
+				wyy += q * y * y;
+				wxy += q * x * y;
+			}
+		}
+	}
+	if (w <= 0)
+		return -1;
+	mom[0] = wx / w;
+	mom[1] = wy / w;
+	mom[2] = wxx / w - mom[0] * mom[0];
+	mom[3] = wxy / w - mom[0] * mom[1];
+	mom[4] = wyy / w - mom[1] * mom[1];
+	return 0;
+}
+
+static double bic(const struct blobfit_result *r)
+{
+	return r->n * log(fmax(r->rss, 1e-9) / r->n) + r->params * log((double)r->n);
+}
+
+/* 1 if (x, y) lies within the blob's box grown by g. */
+static int in_box(const struct blob *b, double x, double y, double g)
+{
+	return x >= b->x0 - g && x <= b->x1 + g && y >= b->y0 - g && y <= b->y1 + g;
+}
+
+static void take_fit(struct blob *b, const struct blobfit_result *r, const double *cov, double x,
+		     double y, uint8_t flags)
+{
+	b->x = x;
+	b->y = y;
+	b->radius = (float)r->s.radius;
+	b->fit_rms = (float)r->rms;
+	for (int k = 0; k < 3; k++)
+		b->cov[k] = (float)cov[k];
+	b->flags = (uint8_t)((b->flags & ~BLOB_MERGED) | BLOB_FIT | flags);
+}
+
+/* Fits blob i (see blob_params.fit). May append one blob (a split pair) at
+ * out[*n] if *n < cap. */
+static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct blob *out, int *n,
+		     size_t cap, int i)
+{
+	struct blob *b = &out[i];
+	struct blobfit_state seed;
+	struct blobfit_result r1, best;
+	enum blobfit_model bm = 0;
+	double mom[5], lim, best_bic = DBL_MAX;
+	int edge = (b->flags & BLOB_EDGE) != 0, ok1, suspicious;
+
+	if (fit_gather(ex, c, out, *n, i, mom))
+		return;
+	memset(&r1, 0, sizeof(r1));
+	memset(&best, 0, sizeof(best));
+	memset(&seed, 0, sizeof(seed));
+	seed.x = b->x;
+	seed.y = b->y;
+	seed.amp = fmax((double)b->peak - c->bg, 4.0);
+	seed.blur = ex->blur_seed;
+	seed.bg = c->bg;
+	{
+		/* The lit area ends where the edge falls to the threshold:
+		 * at R + blur * u_t with E(u_t) = (threshold - bg) / amp. */
+		double level = ((int)ex->p.threshold - c->bg) / seed.amp;
+		int lo = 0, hi = BLOBFIT_TABLE + 1;
+		while (hi - lo > 1) {
+			int mid = (lo + hi) / 2;
+			if (ex->fitpx.edge[mid] > level)
+				lo = mid;
+			else
+				hi = mid;
+		}
+		seed.radius = fmax(sqrt(b->area / 3.14159265358979) -
+					   seed.blur * (-6.0 + 12.0 * lo / BLOBFIT_TABLE),
+				   0.6);
+	}
+	/* A full blob's window centroid is close: two Gauss-Newton steps;
+	 * a cut one's is not: Levenberg-Marquardt. */
+	ok1 = blobfit_run(&ex->fitpx, BLOBFIT_DISC, &seed, edge ? 10 : -2, &r1) == 0;
+	if (ok1) {
+		lim = edge ? fmax(1.0, 1.5 * r1.s.radius) : 1.0;
+		ok1 = hypot(r1.s.x - seed.x, r1.s.y - seed.y) <= lim && in_box(b, r1.s.x, r1.s.y, 2.0) &&
+		      r1.s.radius <= (double)(b->x1 - b->x0 + b->y1 - b->y0 + 4);
+	}
+	if (ok1) {
+		best = r1;
+		bm = BLOBFIT_DISC;
+		best_bic = bic(&r1);
+		ex->blur_seed = fmin(fmax(0.8 * ex->blur_seed + 0.2 * r1.s.blur, 0.3), 2.0);
+	}
+	/* Only a blob that one disc does not explain may be cut or two: not
+	 * round (small single discs measure 0.8-0.9 from their pixels
+	 * alone), or fitted badly (residual well above the noise). */
+	suspicious = (b->flags & BLOB_MERGED) || b->roundness < 0.75f || !ok1 ||
+		     r1.rms > 2.0 * c->sigma + 0.04 * r1.s.amp;
+	if (suspicious && b->area >= 4) {
+		double tr = mom[2] + mom[4], det = mom[2] * mom[4] - mom[3] * mom[3];
+		double disc = sqrt(fmax(tr * tr / 4 - det, 0)), lmax = tr / 2 + disc,
+		       lmin = tr / 2 - disc;
+		double ang = 0.5 * atan2(2 * mom[3], mom[2] - mom[4]); /* major axis */
+		double ux = cos(ang), uy = sin(ang);
+		struct blobfit_result r;
+		const struct blobfit_pixels *px = &ex->fitpx;
+		double m3 = 0, w = 0, skew;
+		int cut_side, first_cut;
+		/* Skewness across the major axis: about 0 for two discs side by
+		 * side, clearly negative towards the occluded side of a cut
+		 * disc (its arc tapers, its cut is abrupt). */
+		for (int k = 0; k < px->n; k++) {
+			double q = px->v[k] - c->bg, t;
+			if (q <= 0)
+				continue;
+			t = -(px->x[k] - mom[0]) * uy + (px->y[k] - mom[1]) * ux;
+			m3 += q * t * t * t;
+			w += q;
+		}
+		skew = w > 0 && lmin > 0 ? m3 / w / (lmin * sqrt(lmin)) : 0.0;
+		cut_side = skew < 0 ? 1 : -1;
+		first_cut = fabs(skew) > 0.25 || (size_t)*n >= cap;
+		for (int pass = 0; pass < 2 && bm != BLOBFIT_CUT && bm != BLOBFIT_PAIR; pass++) {
+			if (pass == !first_cut) {
+				/* A disc cut by a straight edge, the occluded side
+				 * along the minor axis where the skew points. */
+				struct blobfit_state s = seed;
+				double nx = -uy * cut_side, ny = ux * cut_side;
+				double R0 = fmax(2.0 * sqrt(fmax(lmax - 0.3, 0.1)), 0.8);
+				s.x = mom[0] + 0.2 * R0 * nx;
+				s.y = mom[1] + 0.2 * R0 * ny;
+				s.radius = R0;
+				s.theta = atan2(ny, nx);
+				s.rho = 0.25 * R0;
+				if (blobfit_run(px, BLOBFIT_CUT, &s, 12, &r) == 0 &&
+				    r.s.rho > -r.s.radius && r.s.rho < r.s.radius - 0.2 &&
+				    in_box(b, r.s.x, r.s.y, r.s.radius) &&
+				    hypot(r.s.x - mom[0], r.s.y - mom[1]) <= r.s.radius &&
+				    bic(&r) < best_bic) {
+					best = r;
+					bm = BLOBFIT_CUT;
+					best_bic = bic(&r);
+				}
+			} else if ((size_t)*n < cap) {
+				/* Two discs along the major axis. Two discs much
+				 * closer than their radius are one disc whose
+				 * pixels the single-disc model fits imperfectly; a
+				 * real pair also explains most of the single
+				 * disc's residual. */
+				struct blobfit_state s = seed;
+				double a = sqrt(fmax(lmax - lmin, 0.05));
+				s.x = mom[0] + a * ux;
+				s.y = mom[1] + a * uy;
+				s.x2 = mom[0] - a * ux;
+				s.y2 = mom[1] - a * uy;
+				s.amp2 = s.amp;
+				s.radius = fmax(2.0 * sqrt(fmax(lmin - 0.3, 0.1)), 0.7);
+				if (blobfit_run(px, BLOBFIT_PAIR, &s, 12, &r) == 0 &&
+				    hypot(r.s.x - r.s.x2, r.s.y - r.s.y2) >= fmax(1.0, 0.75 * r.s.radius) &&
+				    in_box(b, r.s.x, r.s.y, 1.0) && in_box(b, r.s.x2, r.s.y2, 1.0) &&
+				    r.s.amp2 > 0.25 * r.s.amp && r.s.amp > 0.25 * r.s.amp2 &&
+				    (!ok1 || r.rss < 0.5 * r1.rss) && bic(&r) < best_bic - 10.0) {
+					best = r;
+					bm = BLOBFIT_PAIR;
+					best_bic = bic(&r);
+				}
+			}
+		}
+	}
+	switch (bm) {
+	case BLOBFIT_DISC:
+		if (b->cov[0] > 0 && b->cov[2] > 0) {
+			/* A full window centroid too: inverse-variance mean of
+			 * the two, the fit's variance inflated by its misfit
+			 * (rms above the noise), so sharp clean discs, which
+			 * the edge model fits less well than their centroid
+			 * does, lean on the centroid. */
+			double infl = fmax(best.rms * best.rms / (c->sigma * c->sigma), 1.0);
+			double vf = (best.cov[0] + best.cov[2]) * infl, vc = b->cov[0] + b->cov[2];
+			double wf = vc / (vf + vc), cov[3];
+			for (int k = 0; k < 3; k++)
+				cov[k] = best.cov[k] * infl * wf;
+			take_fit(b, &best, cov, wf * best.s.x + (1 - wf) * b->x,
+				 wf * best.s.y + (1 - wf) * b->y, 0);
+		} else {
+			take_fit(b, &best, best.cov, best.s.x, best.s.y, edge ? BLOB_PARTIAL : 0);
+		}
+		break;
+	case BLOBFIT_CUT:
+		take_fit(b, &best, best.cov, best.s.x, best.s.y, BLOB_PARTIAL);
+		break;
+	case BLOBFIT_PAIR:
+		out[*n] = *b;
+		take_fit(b, &best, best.cov, best.s.x, best.s.y, BLOB_SPLIT);
+		take_fit(&out[*n], &best, best.cov2, best.s.x2, best.s.y2, BLOB_SPLIT);
+		out[*n].weight = b->weight * best.s.amp2 / (best.s.amp + best.s.amp2);
+		b->weight -= out[*n].weight;
+		(*n)++;
+		break;
+	default:
+		if (edge)
+			b->flags |= BLOB_PARTIAL;
+		b->cov[0] = b->cov[1] = b->cov[2] = 0.0f;
+		break;
 	}
 }
 
 int blob_extract(struct blob_extractor *ex, const uint8_t *img, size_t stride,
 		 const struct blob_mask *mask, struct blob *out, size_t cap)
 {
-	int n;
+	int n, bg = 0, k = 0;
+	double sigma = 1.0;
 
 	n = blob_extract_raw(ex, img, stride, mask, out, cap);
-	if (n > 0 && ex->p.refine_grow > 0) {
-		int bg = ex->p.background >= 0 ? ex->p.background
-					       : blob_background_level(img, ex->width, ex->height, stride);
-		for (int i = 0; i < n; i++)
-			if (!(out[i].flags & (BLOB_MERGED | BLOB_EDGE)))
-				refine(ex, img, stride, mask, bg, &out[i]);
+	if (n <= 0 || (ex->p.refine_grow == 0 && !ex->p.fit && ex->p.min_snr <= 0))
+		return n;
+	blob_background_stats(img, ex->width, ex->height, stride, &bg, &sigma);
+	if (ex->p.background >= 0)
+		bg = ex->p.background;
+	if (ex->p.min_snr > 0) {
+		/* Sum of (pixel - background) = weight + area * (thr - bg). */
+		for (int i = 0; i < n; i++) {
+			double sum = out[i].weight + (double)out[i].area * ((int)ex->p.threshold - bg);
+			if (sum < ex->p.min_snr * sigma * sqrt((double)out[i].area)) {
+				ex->stats.rejected++;
+				continue;
+			}
+			out[k++] = out[i];
+		}
+		n = k;
+	}
+	for (int i = 0; i < n; i++) {
+		out[i].radius = 0.0f;
+		out[i].fit_rms = 0.0f;
+		out[i].cov[0] = out[i].cov[1] = out[i].cov[2] = 0.0f;
+		if (ex->p.refine_grow > 0 && !(out[i].flags & (BLOB_MERGED | BLOB_EDGE)))
+			refine(ex, img, stride, mask, bg, sigma, &out[i]);
+	}
+	if (ex->p.fit) {
+		struct fitctx c = { img, stride, mask, bg, sigma };
+		int n0 = n;
+		for (int i = 0; i < n0; i++)
+			fit_blob(ex, &c, out, &n, cap, i);
+		if (n > n0)
+			blob_sort(out, (size_t)n, blob_row_before);
 	}
 	return n;
 }

@@ -23,6 +23,11 @@ enum blob_flag {
 	BLOB_MERGED = 1u << 0, /* a fork, a join or roundness < 0.65: probably two touching markers */
 	BLOB_EDGE = 1u << 1,   /* touches the frame border: centroid may be cut */
 	BLOB_SATURATED = 1u << 2, /* has a 255 pixel */
+	BLOB_FIT = 1u << 3,     /* x, y come from a model fit (fit_rms, cov, radius valid) */
+	BLOB_PARTIAL = 1u << 4, /* cut by the frame edge or an occluder: x, y are the
+	                         * fitted centre of the whole disc from its visible
+	                         * part (BLOB_FIT) or, without a fit, a biased centroid */
+	BLOB_SPLIT = 1u << 5,   /* one of two markers found in one merged blob */
 };
 
 struct blob {
@@ -34,6 +39,11 @@ struct blob {
 	float aspect;      /* bounding box width / height */
 	uint8_t peak;      /* brightest pixel */
 	uint8_t flags;     /* enum blob_flag */
+	/* Model fit (BLOB_FIT; zero otherwise): disc radius (px), residual RMS
+	 * (DN) and the centre's covariance xx, xy, yy (px^2). */
+	float radius;
+	float fit_rms;
+	float cov[3];
 };
 
 struct blob_params {
@@ -52,11 +62,29 @@ struct blob_params {
 	 * threshold centroid. */
 	int refine_grow;
 	int background;       /* DN for the refinement; -1 = estimate per frame */
+	/* Model-fit centroids (pixel input only; default 1): each blob's window
+	 * (box grown by fit_grow, clipped to the frame, hidden, saturated and
+	 * other blobs' pixels left out) is fitted with the disc model of
+	 * blobfit.h, seeded by the window centroid. Blobs that are not round
+	 * (roundness < 0.85), flagged merged, or badly fitted by one disc are
+	 * also fitted as a disc cut by a straight occluder edge and as two
+	 * discs; the model with the best BIC wins: a cut disc gives the whole
+	 * disc's centre (BLOB_PARTIAL), two discs give two blobs (BLOB_SPLIT).
+	 * A fit that fails or moves the centre implausibly far keeps the
+	 * window centroid (the fast path). Blobs cut by the frame edge are
+	 * fitted on their visible pixels and flagged BLOB_PARTIAL. */
+	int fit;
+	int fit_grow;         /* px (default 1) */
+	/* Significance filter (default 5; 0 = off): a blob whose summed
+	 * (pixel - background) is below min_snr * noise * sqrt(area), the
+	 * noise estimated per frame, is noise and dropped (counted rejected). */
+	float min_snr;
 };
 
 /* Defaults: threshold 32, area 1..4000, roundness >= 0.3, 256 blobs,
  * 32768 runs, refinement over the box grown by 1 pixel with the background
- * estimated per frame (background -1). */
+ * estimated per frame (background -1), model fit on (fit 1, fit_grow 1),
+ * min_snr 5. */
 void blob_params_default(struct blob_params *p);
 
 /* A stripe: one run of lit pixels on one line, as a camera reports it.
@@ -126,6 +154,10 @@ int blob_extract_stripes(struct blob_extractor *ex, const struct blob_stripe *s,
 /* Background level of a frame: the median of a sparse sample of its
  * pixels (most of an IR frame is background). */
 int blob_background_level(const uint8_t *img, int width, int height, size_t stride);
+/* The same sample's median (*level, DN) and noise (*sigma, DN: 1.4826 x the
+ * median absolute deviation, at least 0.29: the quantisation). */
+void blob_background_stats(const uint8_t *img, int width, int height, size_t stride, int *level,
+			   double *sigma);
 
 /* Counters of the last call. */
 const struct blob_stats *blob_extractor_stats(const struct blob_extractor *ex);

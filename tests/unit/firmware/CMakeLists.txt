@@ -39,6 +39,7 @@ doppel_add_gtest(firmware_track_test
 # The portable (non-SSE2) scan path that ARM boxes run, built here on x86.
 doppel_add_gtest(firmware_blob_portable_test
   SOURCES test_blob.cpp ${PROJECT_SOURCE_DIR}/firmware/src/vision/blob.c
+          ${PROJECT_SOURCE_DIR}/firmware/src/vision/blobfit.c
   LIBS doppel::sim
   LABELS firmware)
 target_compile_definitions(firmware_blob_portable_test PRIVATE BLOB_PORTABLE)

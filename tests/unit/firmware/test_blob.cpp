@@ -75,7 +75,8 @@ struct Case {
 	const char *legend;
 	double rmin, rmax, pmin, pmax, noise, blur;
 	double max_rms, min_recall;
-	int refine = -1; // blob_params.refine_grow; -1 keeps the default (1)
+	int refine = -1; // blob_params.refine_grow; -1 keeps the default (1); 0 also
+	                 // turns the model fit off (the plain threshold centroid)
 };
 
 void PrintTo(const Case &c, std::ostream *os) { *os << c.legend; }
@@ -98,6 +99,8 @@ TEST_P(BlobAccuracy, MeetsBars)
 	bp.max_blobs = 1024;
 	if (c.refine >= 0)
 		bp.refine_grow = c.refine;
+	if (c.refine == 0)
+		bp.fit = 0;
 	blob_extractor *ex = nullptr;
 	ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
 	sim_rng rng;
@@ -203,6 +206,8 @@ TEST(Blob, MatchesFloodFillReferenceOnRandomImagesOfOddSizes)
 			blob_params bp;
 			blob_params_default(&bp);
 			bp.refine_grow = 0; // compare the raw (pixel - threshold) centroids
+			bp.fit = 0;
+			bp.min_snr = 0;
 			bp.threshold = 100;
 			bp.min_roundness = 0;
 			bp.max_area = 1u << 30;
@@ -244,6 +249,8 @@ TEST(Blob, StripesGiveTheSameBlobsAsPixels)
 	blob_params bp;
 	blob_params_default(&bp);
 	bp.refine_grow = 0; // compare the raw (pixel - threshold) centroids
+	bp.fit = 0;
+	bp.min_snr = 0;
 	blob_extractor *ex = nullptr;
 	ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
 	bp.max_blobs = 1024;
@@ -349,7 +356,7 @@ TEST(Blob, FiltersAndCap)
 	sim_renderer_destroy(r);
 }
 
-TEST(Blob, TouchingMarkersAreFlaggedMerged)
+TEST(Blob, TouchingMarkersAreSplitOrFlaggedMerged)
 {
 	sim_render_params rp;
 	sim_render_params_default(&rp);
@@ -366,21 +373,37 @@ TEST(Blob, TouchingMarkersAreFlaggedMerged)
 		{ "one above the other", 0, 5.5, 1 },
 		{ "diagonal", 4, 4, 1 },
 	};
-	blob_params bp;
-	blob_params_default(&bp);
-	blob_extractor *ex = nullptr;
-	ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
-	for (auto &c : cases) {
-		std::vector<sim_disc> d = { { 300, 200, 3, 200, 0 } };
-		if (c.dx != 0 || c.dy != 0)
-			d.push_back(sim_disc{ 300 + c.dx, 200 + c.dy, 3, 200, 1 });
-		Frame f;
-		ASSERT_EQ(sim_render(r, d.data(), d.size(), f.px.data(), W), 0);
-		blob out[4];
-		ASSERT_EQ(blob_extract(ex, f.px.data(), W, nullptr, out, 4), 1) << c.legend;
-		EXPECT_EQ(!!(out[0].flags & BLOB_MERGED), c.merged) << c.legend;
+	for (int fit = 0; fit <= 1; fit++) {
+		blob_params bp;
+		blob_params_default(&bp);
+		bp.fit = fit;
+		blob_extractor *ex = nullptr;
+		ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
+		for (auto &c : cases) {
+			std::vector<sim_disc> d = { { 300, 200, 3, 200, 0 } };
+			if (c.dx != 0 || c.dy != 0)
+				d.push_back(sim_disc{ 300 + c.dx, 200 + c.dy, 3, 200, 1 });
+			Frame f;
+			ASSERT_EQ(sim_render(r, d.data(), d.size(), f.px.data(), W), 0);
+			blob out[4];
+			int n = blob_extract(ex, f.px.data(), W, nullptr, out, 4);
+			if (!fit || !c.merged) {
+				// Without the fit a touching pair is one blob, flagged.
+				ASSERT_EQ(n, 1) << c.legend;
+				EXPECT_EQ(!!(out[0].flags & BLOB_MERGED), c.merged) << c.legend;
+				continue;
+			}
+			// With the fit it is split into the two markers.
+			ASSERT_EQ(n, 2) << c.legend;
+			Score s;
+			score(d, out, n, s);
+			EXPECT_EQ(s.found, 2) << c.legend;
+			EXPECT_LT(s.rms(), 0.02) << c.legend;
+			for (int i = 0; i < n; i++)
+				EXPECT_EQ(out[i].flags & (BLOB_SPLIT | BLOB_MERGED), BLOB_SPLIT) << c.legend;
+		}
+		blob_extractor_destroy(ex);
 	}
-	blob_extractor_destroy(ex);
 	sim_renderer_destroy(r);
 }
 

@@ -61,7 +61,7 @@ void blob_params_default(struct blob_params *p)
 	p->background = -1;
 	p->fit = 1;
 	p->fit_grow = 1;
-	p->min_snr = 5.0f;
+	p->min_snr = 10.0f;
 }
 
 int blob_mask_create(struct blob_mask **out, int width, int height)
@@ -783,7 +783,7 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 		struct blobfit_result r;
 		const struct blobfit_pixels *px = &ex->fitpx;
 		double m3 = 0, w = 0, skew;
-		int cut_side, first_cut;
+		int cut_side;
 		/* Skewness across the major axis: about 0 for two discs side by
 		 * side, clearly negative towards the occluded side of a cut
 		 * disc (its arc tapers, its cut is abrupt). */
@@ -797,14 +797,18 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 		}
 		skew = w > 0 && lmin > 0 ? m3 / w / (lmin * sqrt(lmin)) : 0.0;
 		cut_side = skew < 0 ? 1 : -1;
-		first_cut = fabs(skew) > 0.25 || (size_t)*n >= cap;
-		for (int pass = 0; pass < 2 && bm != BLOBFIT_CUT && bm != BLOBFIT_PAIR; pass++) {
-			if (pass == !first_cut) {
+		/* Both models; the cut first on the side the skew points to,
+		 * then on the other if that fit fails. */
+		for (int pass = 0; pass < 3; pass++) {
+			if (pass < 2) {
 				/* A disc cut by a straight edge, the occluded side
-				 * along the minor axis where the skew points. */
+				 * along the minor axis. */
 				struct blobfit_state s = seed;
-				double nx = -uy * cut_side, ny = ux * cut_side;
+				int side = pass ? -cut_side : cut_side;
+				double nx = -uy * side, ny = ux * side;
 				double R0 = fmax(2.0 * sqrt(fmax(lmax - 0.3, 0.1)), 0.8);
+				if (pass == 1 && bm == BLOBFIT_CUT)
+					continue;
 				s.x = mom[0] + 0.2 * R0 * nx;
 				s.y = mom[1] + 0.2 * R0 * ny;
 				s.radius = R0;
@@ -814,7 +818,7 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 				    r.s.rho > -r.s.radius && r.s.rho < r.s.radius - 0.2 &&
 				    in_box(b, r.s.x, r.s.y, r.s.radius) &&
 				    hypot(r.s.x - mom[0], r.s.y - mom[1]) <= r.s.radius &&
-				    bic(&r) < best_bic) {
+				    r.rms <= 2.0 * c->sigma + 0.03 * r.s.amp && bic(&r) < best_bic) {
 					best = r;
 					bm = BLOBFIT_CUT;
 					best_bic = bic(&r);
@@ -832,12 +836,14 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 				s.x2 = mom[0] - a * ux;
 				s.y2 = mom[1] - a * uy;
 				s.amp2 = s.amp;
+				s.overlap = 0.5;
 				s.radius = fmax(2.0 * sqrt(fmax(lmin - 0.3, 0.1)), 0.7);
 				if (blobfit_run(px, BLOBFIT_PAIR, &s, 12, &r) == 0 &&
 				    hypot(r.s.x - r.s.x2, r.s.y - r.s.y2) >= fmax(1.0, 0.75 * r.s.radius) &&
 				    in_box(b, r.s.x, r.s.y, 1.0) && in_box(b, r.s.x2, r.s.y2, 1.0) &&
 				    r.s.amp2 > 0.25 * r.s.amp && r.s.amp > 0.25 * r.s.amp2 &&
-				    (!ok1 || r.rss < 0.5 * r1.rss) && bic(&r) < best_bic - 10.0) {
+				    (!ok1 || r.rss < 0.5 * r1.rss) && bic(&r) < best_bic - 10.0 &&
+				    r.rms <= 2.0 * c->sigma + 0.03 * fmax(r.s.amp, r.s.amp2)) {
 					best = r;
 					bm = BLOBFIT_PAIR;
 					best_bic = bic(&r);
@@ -845,6 +851,11 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 			}
 		}
 	}
+	/* One disc fits badly and nothing else fits better: a shape the
+	 * models do not know (cut twice, a bar narrower than the disc, three
+	 * markers). Keep the centroid, flagged as unreliable. */
+	if (bm == BLOBFIT_DISC && best.rms > 2.0 * c->sigma + 0.06 * best.s.amp)
+		bm = 0, edge = 1;
 	switch (bm) {
 	case BLOBFIT_DISC:
 		if (b->cov[0] > 0 && b->cov[2] > 0) {

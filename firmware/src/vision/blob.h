@@ -75,7 +75,7 @@ struct blob_params {
 	 * fitted on their visible pixels and flagged BLOB_PARTIAL. */
 	int fit;
 	int fit_grow;         /* px (default 1) */
-	/* Significance filter (default 5; 0 = off): a blob whose summed
+	/* Significance filter (default 10; 0 = off): a blob whose summed
 	 * (pixel - background) is below min_snr * noise * sqrt(area), the
 	 * noise estimated per frame, is noise and dropped (counted rejected). */
 	float min_snr;
@@ -84,7 +84,7 @@ struct blob_params {
 /* Defaults: threshold 32, area 1..4000, roundness >= 0.3, 256 blobs,
  * 32768 runs, refinement over the box grown by 1 pixel with the background
  * estimated per frame (background -1), model fit on (fit 1, fit_grow 1),
- * min_snr 5. */
+ * min_snr 10. */
 void blob_params_default(struct blob_params *p);
 
 /* A stripe: one run of lit pixels on one line, as a camera reports it.

@@ -11,17 +11,17 @@
 #include <arm_neon.h>
 #endif
 
-#define NP_MAX 9
+#define NP_MAX 10
 
 /* Parameter vector layout. */
-enum { P_X, P_Y, P_A, P_R, P_S, P_B, P_7, P_8, P_9 };
+enum { P_X, P_Y, P_A, P_R, P_S, P_B, P_7, P_8, P_9, P_10 };
 
 static int model_params(enum blobfit_model m)
 {
 	switch (m) {
 	case BLOBFIT_DISC: return 6;
 	case BLOBFIT_CUT: return 8;
-	case BLOBFIT_PAIR: return 9;
+	case BLOBFIT_PAIR: return 10;
 	}
 	return 0;
 }
@@ -41,6 +41,7 @@ static void pack(enum blobfit_model m, const struct blobfit_state *s, double *q)
 		q[P_7] = s->x2;
 		q[P_8] = s->y2;
 		q[P_9] = s->amp2;
+		q[P_10] = s->overlap;
 	}
 }
 
@@ -60,6 +61,7 @@ static void unpack(enum blobfit_model m, const double *q, struct blobfit_state *
 		s->x2 = q[P_7];
 		s->y2 = q[P_8];
 		s->amp2 = q[P_9];
+		s->overlap = q[P_10];
 	}
 }
 
@@ -150,22 +152,25 @@ static inline double model_at(const struct blobfit_pixels *px, enum blobfit_mode
 		return q[P_B] + A * e * h;
 	} else {
 		double dx2 = x - q[P_7], dy2 = y - q[P_8];
-		double d2 = sqrt(dx2 * dx2 + dy2 * dy2), A2 = q[P_9];
+		double d2 = sqrt(dx2 * dx2 + dy2 * dy2), A2 = q[P_9], kap = q[P_10];
 		double u2 = (d2 - R) * is, e2, phi2, id2 = d2 > 1e-9 ? 1.0 / d2 : 0.0;
+		double hm = 2.0 * A * A2 / (A + A2);
 		edge(px, u2, &e2, &phi2);
 		if (J) {
-			double g = A * phi * is, g2 = A2 * phi2 * is;
+			double g = (A - kap * hm * e2) * phi * is, g2 = (A2 - kap * hm * e) * phi2 * is;
+			double sa = (A + A2) * (A + A2);
 			J[P_X] = g * dx * id;
 			J[P_Y] = g * dy * id;
-			J[P_A] = e;
+			J[P_A] = e - kap * e * e2 * 2.0 * A2 * A2 / sa;
 			J[P_R] = g + g2;
 			J[P_S] = g * u + g2 * u2;
 			J[P_B] = 1.0;
 			J[P_7] = g2 * dx2 * id2;
 			J[P_8] = g2 * dy2 * id2;
-			J[P_9] = e2;
+			J[P_9] = e2 - kap * e * e2 * 2.0 * A * A / sa;
+			J[P_10] = -hm * e * e2;
 		}
-		return q[P_B] + A * e + A2 * e2;
+		return q[P_B] + A * e + A2 * e2 - kap * hm * e * e2;
 	}
 }
 
@@ -340,23 +345,28 @@ static inline vf4 vmodel4(enum blobfit_model mdl, const double *q, vf4 x, vf4 y,
 		J[P_7] = gl * (dx * vsplat(sn) - dy * vsplat(c));
 		J[P_8] = gl;
 	} else {
-		const vf4 A2 = vsplat((float)q[P_9]);
+		const float a1 = (float)q[P_A], a2 = (float)q[P_9], kap = (float)q[P_10];
+		const float hm = 2.0f * a1 * a2 / (a1 + a2), sa = (a1 + a2) * (a1 + a2);
+		const vf4 A2 = vsplat(a2), K = vsplat(kap * hm);
 		vf4 dx2 = x - vsplat((float)q[P_7]), dy2 = y - vsplat((float)q[P_8]);
-		vf4 d2, id2, u2, e2, phi2, g2;
+		vf4 d2, id2, u2, e2, phi2, g2, ee;
 		vdist4(dx2, dy2, &d2, &id2);
 		u2 = (d2 - R) * is;
 		vedge4(u2, &e2, &phi2);
-		g2 = A2 * phi2 * is * m;
-		r = (v - B - A * e - A2 * e2) * m;
+		ee = e * e2 * m;
+		g = (A - K * e2) * phi * is * m;
+		g2 = (A2 - K * e) * phi2 * is * m;
+		r = (v - B - A * e - A2 * e2 + K * e * e2) * m;
 		J[P_X] = g * dx * id;
 		J[P_Y] = g * dy * id;
-		J[P_A] = e * m;
+		J[P_A] = e * m - vsplat(kap * 2.0f * a2 * a2 / sa) * ee;
 		J[P_R] = g + g2;
 		J[P_S] = g * u + g2 * u2;
 		J[P_B] = m;
 		J[P_7] = g2 * dx2 * id2;
 		J[P_8] = g2 * dy2 * id2;
-		J[P_9] = e2 * m;
+		J[P_9] = e2 * m - vsplat(kap * 2.0f * a1 * a1 / sa) * ee;
+		J[P_10] = -vsplat(hm) * ee;
 	}
 	return r;
 }
@@ -446,7 +456,7 @@ static double accumulate_cut(const struct blobfit_pixels *px, const double *q, d
 
 static double accumulate_pair(const struct blobfit_pixels *px, const double *q, double *H, double *g)
 {
-	return accumulate_np(px, BLOBFIT_PAIR, 9, q, H, g);
+	return accumulate_np(px, BLOBFIT_PAIR, 10, q, H, g);
 }
 
 static double accumulate(const struct blobfit_pixels *px, enum blobfit_model m, int np,
@@ -577,6 +587,9 @@ run_np(const struct blobfit_pixels *px, enum blobfit_model model, const int np,
 			return -EDOM;
 		for (int i = 0; i < np; i++)
 			qn[i] = q[i] + step[i];
+		/* The pair's overlap law stays between adding (0) and hiding (1). */
+		if (model == BLOBFIT_PAIR)
+			qn[P_10] = fmin(fmax(qn[P_10], 0.0), 1.0);
 		/* Keep radius and blur positive by halving steps that cross 0. */
 		if (qn[P_R] < 0.2)
 			qn[P_R] = 0.5 * (q[P_R] + 0.2);
@@ -654,7 +667,7 @@ static int run_cut(const struct blobfit_pixels *px, const struct blobfit_state *
 static int run_pair(const struct blobfit_pixels *px, const struct blobfit_state *seed, int max_iter,
 		    struct blobfit_result *out)
 {
-	return run_np(px, BLOBFIT_PAIR, 9, seed, max_iter, out);
+	return run_np(px, BLOBFIT_PAIR, 10, seed, max_iter, out);
 }
 
 int blobfit_run(const struct blobfit_pixels *px, enum blobfit_model model,

@@ -9,7 +9,11 @@
  *   - a cut disc: one disc times a blurred half-plane (an occluder's
  *     straight edge), E(|p - c|) * E_line(l), l the signed distance of p to
  *     the line at angle theta, offset rho from c: c, A, R, s, B, theta, rho;
- *   - two discs sharing R, s and B: c1, A1, c2, A2, R, s, B.
+ *   - two discs sharing R, s and B: c1, A1, c2, A2, R, s, B and the
+ *     overlap law k in [0, 1]: m = B + A1 E1 + A2 E2 - k H E1 E2, H the
+ *     harmonic mean 2 A1 A2 / (A1 + A2): k = 0 adds the light of the two
+ *     (a simulator's sum), k = 1 shows the nearer marker where they
+ *     overlap (a sphere hides what is behind it).
  * Levenberg-Marquardt from a seed, a few iterations, on the pixels the
  * caller passes (cut pixels, pixels outside the frame, hidden or saturated
  * pixels are simply left out: that is what makes the fit edge-aware).
@@ -48,7 +52,7 @@ enum blobfit_model {
 };
 
 /* Parameters, seed in and result out. Unused fields of a model are
- * ignored (cut: theta/rho; pair: x2, y2, amp2). */
+ * ignored (cut: theta/rho; pair: x2, y2, amp2, overlap). */
 struct blobfit_state {
 	double x, y, amp;     /* disc centre (px) and amplitude (DN above bg) */
 	double radius, blur;  /* px */
@@ -56,6 +60,7 @@ struct blobfit_state {
 	double theta, rho;    /* cut: the visible side is where
 	                       * rho - ((px-x) cos theta + (py-y) sin theta) > 0 */
 	double x2, y2, amp2;  /* pair: the second disc */
+	double overlap;       /* pair: the overlap law k (seed 0.5) */
 };
 
 struct blobfit_result {

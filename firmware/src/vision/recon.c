@@ -329,7 +329,10 @@ int recon_run(struct recon *r, const struct blob *const *blobs, const int *nblob
 			/* Two markers on one line of sight make one blob whose
 			 * centroid lies between them: it is not triangulated,
 			 * but a point projecting into it is supported by it. */
-			r->merged[k * mb + i] = (blobs[k][i].flags & BLOB_MERGED) != 0;
+			/* Merged blobs and cut blobs without a fitted centre have
+			 * centroids off the marker: support only. */
+			r->merged[k * mb + i] = (blobs[k][i].flags & BLOB_MERGED) != 0 ||
+						(blobs[k][i].flags & (BLOB_PARTIAL | BLOB_FIT)) == BLOB_PARTIAL;
 		}
 	}
 	/* Candidates from every camera pair. */

@@ -9,7 +9,8 @@
  * views remain (subset check), and then a global greedy pass, best first, accepts candidates so that each 2D blob is used at most once.
  * A candidate that lost views to better ones is re-refined on the views left.
  * A blob flagged BLOB_MERGED (two markers on one line of sight) is never
- * triangulated, since its centroid lies between the markers; a candidate
+ * triangulated, since its centroid lies between the markers, nor is a blob
+ * flagged BLOB_PARTIAL without BLOB_FIT (cut, centroid biased); a candidate
  * projecting into one counts it as support when candidates are ranked
  * (views + support, then views, then residual).
  *

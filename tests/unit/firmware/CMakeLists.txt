@@ -20,6 +20,13 @@ doppel_add_gtest(firmware_camera_test
 target_include_directories(firmware_camera_test PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
 
+# Issue 15: centroids, cut and merged blobs on frames from an independent
+# renderer (test_blob_hard.cpp), against a slow reference fit.
+doppel_add_gtest(firmware_blob_hard_test
+  SOURCES test_blob_hard.cpp
+  LIBS doppel::vision doppel::sim
+  LABELS firmware)
+
 doppel_add_gtest(firmware_json_test
   SOURCES test_json.cpp
   LIBS doppel::vision

@@ -30,6 +30,7 @@ static void usage(FILE *f)
 		"  --refine N          recompute centroids over the blob box grown by N px\n"
 		"                      with (pixel - background) weights (0..16, default 1;\n"
 		"                      0 keeps the (pixel - threshold) centroid)\n"
+		"  --fit 0|1           model-fit centroids, cut and merged blobs (default 1)\n"
 		"Prints one JSON object per image: {\"image\",\"width\",\"height\",\"blobs\":[...]}.\n");
 }
 
@@ -41,6 +42,7 @@ int main(int argc, char **argv)
 		{ "max-blobs", required_argument, 0, 'n' },   { "background", required_argument, 0, 'b' },
 		{ "mask-margin", required_argument, 0, 'm' }, { "mask-grow", required_argument, 0, 'g' },
 		{ "refine", required_argument, 0, 'R' },      { "help", no_argument, 0, 'h' },
+		{ "fit", required_argument, 0, 'F' },
 		{ 0, 0, 0, 0 }
 	};
 	struct blob_params bp;
@@ -98,6 +100,11 @@ int main(int argc, char **argv)
 			if (cli_long(prog, "--refine", optarg, 0, 16, &v))
 				return 2;
 			bp.refine_grow = (int)v;
+			break;
+		case 'F':
+			if (cli_long(prog, "--fit", optarg, 0, 1, &v))
+				return 2;
+			bp.fit = (int)v;
 			break;
 		case 'h':
 			usage(stdout);
@@ -186,11 +193,16 @@ int main(int argc, char **argv)
 				const struct blob *b = &out[k];
 				printf("%s{\"x\":%.4f,\"y\":%.4f,\"area\":%u,\"weight\":%.0f,\"bbox\":[%u,%u,%u,%u],"
 				       "\"roundness\":%.3f,\"aspect\":%.3f,\"peak\":%u,\"merged\":%s,\"edge\":%s,"
-				       "\"saturated\":%s}",
+				       "\"saturated\":%s,\"fit\":%s,\"partial\":%s,\"split\":%s,\"radius\":%.3f,"
+				       "\"fit_rms\":%.3f,\"cov\":[%.3g,%.3g,%.3g]}",
 				       k ? "," : "", b->x, b->y, b->area, b->weight, b->x0, b->y0, b->x1, b->y1,
 				       b->roundness, b->aspect, b->peak, b->flags & BLOB_MERGED ? "true" : "false",
 				       b->flags & BLOB_EDGE ? "true" : "false",
-				       b->flags & BLOB_SATURATED ? "true" : "false");
+				       b->flags & BLOB_SATURATED ? "true" : "false",
+				       b->flags & BLOB_FIT ? "true" : "false",
+				       b->flags & BLOB_PARTIAL ? "true" : "false",
+				       b->flags & BLOB_SPLIT ? "true" : "false", b->radius, b->fit_rms, b->cov[0],
+				       b->cov[1], b->cov[2]);
 			}
 			printf("]}\n");
 		}

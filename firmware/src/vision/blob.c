@@ -345,14 +345,14 @@ static void merge_run(struct merge *m, int x0, int x1, int64_t w, int64_t wx, ui
 			root = r;
 			/* A second run of one component on one row: a fork. */
 			if (ex->comp[r].last_y == m->y)
-				ex->comp[r].flags |= BLOB_MERGED;
+				ex->comp[r].flags |= BLOB_MERGED | BLOB_CONCAVE;
 			comp_add(&ex->comp[r], &run);
 		} else if (r != root) {
 			/* Two components joined by this run: a U shape or two
 			 * touching markers. Keep the older label as root. */
 			uint32_t keep = r < root ? r : root, gone = r < root ? root : r;
 			comp_add(&ex->comp[keep], &ex->comp[gone]);
-			ex->comp[keep].flags |= BLOB_MERGED;
+			ex->comp[keep].flags |= BLOB_MERGED | BLOB_CONCAVE;
 			ex->parent[gone] = keep;
 			root = keep;
 		}
@@ -797,17 +797,22 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 		}
 		skew = w > 0 && lmin > 0 ? m3 / w / (lmin * sqrt(lmin)) : 0.0;
 		cut_side = skew < 0 ? 1 : -1;
-		/* Both models; the cut first on the side the skew points to,
-		 * then on the other if that fit fails. */
+		/* The pair first; then, unless the pair fits to the noise or
+		 * the outline is concave, the cut seeded on the side the skew
+		 * points to, and on the other if that fails. */
 		for (int pass = 0; pass < 3; pass++) {
-			if (pass < 2) {
+			/* A pair that fits to the noise needs no cut model. */
+			if (pass == 1 && bm == BLOBFIT_PAIR &&
+			    best.rms <= 1.3 * c->sigma + 0.01 * fmax(best.s.amp, best.s.amp2))
+				break;
+			if (pass > 0 && !(b->flags & BLOB_CONCAVE)) {
 				/* A disc cut by a straight edge, the occluded side
 				 * along the minor axis. */
 				struct blobfit_state s = seed;
-				int side = pass ? -cut_side : cut_side;
+				int side = pass == 2 ? -cut_side : cut_side;
 				double nx = -uy * side, ny = ux * side;
 				double R0 = fmax(2.0 * sqrt(fmax(lmax - 0.3, 0.1)), 0.8);
-				if (pass == 1 && bm == BLOBFIT_CUT)
+				if (pass == 2 && bm == BLOBFIT_CUT)
 					continue;
 				s.x = mom[0] + 0.2 * R0 * nx;
 				s.y = mom[1] + 0.2 * R0 * ny;
@@ -823,7 +828,7 @@ static void fit_blob(struct blob_extractor *ex, const struct fitctx *c, struct b
 					bm = BLOBFIT_CUT;
 					best_bic = bic(&r);
 				}
-			} else if ((size_t)*n < cap) {
+			} else if (pass == 0 && (size_t)*n < cap) {
 				/* Two discs along the major axis. Two discs much
 				 * closer than their radius are one disc whose
 				 * pixels the single-disc model fits imperfectly; a

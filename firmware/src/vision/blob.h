@@ -28,6 +28,8 @@ enum blob_flag {
 	                         * fitted centre of the whole disc from its visible
 	                         * part (BLOB_FIT) or, without a fit, a biased centroid */
 	BLOB_SPLIT = 1u << 5,   /* one of two markers found in one merged blob */
+	BLOB_CONCAVE = 1u << 6, /* a fork or a join: the outline is not convex (two
+	                         * markers, not one cut marker) */
 };
 
 struct blob {

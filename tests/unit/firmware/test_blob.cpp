@@ -11,6 +11,7 @@
 extern "C" {
 #include "sim/sim.h"
 #include "vision/blob.h"
+#include "vision/blobfit.h"
 }
 
 namespace {
@@ -499,6 +500,108 @@ TEST(Blob, RejectsBadArguments)
 	EXPECT_EQ(blob_extract(ex, img.data(), 64, m, out, 1), -EINVAL);
 	EXPECT_EQ(blob_extract(ex, img.data(), 32, nullptr, out, 1), -EINVAL);
 	blob_mask_destroy(m);
+	blob_extractor_destroy(ex);
+}
+
+// The solver itself: on images drawn from its own model (noise-free) every
+// model recovers its parameters; bad arguments are refused. (Accuracy on
+// images that are not the model's is test_blob_hard.cpp's job.)
+TEST(BlobFit, RecoversItsOwnModelAndRefusesBadInput)
+{
+	static blobfit_pixels px;
+	blobfit_pixels_init(&px);
+	struct {
+		blobfit_model m;
+		blobfit_state truth, seed;
+	} cases[] = {
+		{ BLOBFIT_DISC, { 20.3, 19.6, 180, 2.4, 0.7, 5, 0, 0, 0, 0, 0, 0 },
+		  { 20.5, 19.4, 150, 2.0, 0.6, 4, 0, 0, 0, 0, 0, 0 } },
+		{ BLOBFIT_CUT, { 20.3, 19.6, 180, 3.0, 0.6, 5, 0.7, 0.8, 0, 0, 0, 0 },
+		  { 20.1, 19.4, 160, 2.8, 0.6, 4, 0.6, 0.9, 0, 0, 0, 0 } },
+		{ BLOBFIT_PAIR, { 18.8, 19.6, 180, 2.0, 0.6, 5, 0, 0, 21.4, 20.1, 150, 0.8 },
+		  { 18.6, 19.5, 160, 1.8, 0.6, 4, 0, 0, 21.6, 20.2, 160, 0.5 } },
+	};
+	for (auto &c : cases) {
+		px.n = 0;
+		for (int y = 12; y < 28; y++)
+			for (int x = 12; x < 28; x++) {
+				px.x[px.n] = (float)x;
+				px.y[px.n] = (float)y;
+				px.v[px.n] = (float)blobfit_eval(&px, c.m, &c.truth, x, y);
+				px.n++;
+			}
+		blobfit_result r;
+		ASSERT_EQ(blobfit_run(&px, c.m, &c.seed, 30, &r), 0) << c.m;
+		EXPECT_NEAR(r.s.x, c.truth.x, 2e-3) << c.m;
+		EXPECT_NEAR(r.s.y, c.truth.y, 2e-3) << c.m;
+		EXPECT_NEAR(r.s.radius, c.truth.radius, 1e-2) << c.m;
+		EXPECT_LT(r.rms, 0.05) << c.m;
+		EXPECT_GT(r.cov[0], 0) << c.m;
+		if (c.m == BLOBFIT_PAIR) {
+			EXPECT_NEAR(r.s.x2, c.truth.x2, 2e-3);
+			EXPECT_NEAR(r.s.y2, c.truth.y2, 2e-3);
+			EXPECT_NEAR(r.s.overlap, c.truth.overlap, 0.05);
+		}
+	}
+	blobfit_result r;
+	blobfit_state bad = cases[0].seed;
+	EXPECT_EQ(blobfit_run(&px, (blobfit_model)7, &bad, 10, &r), -EINVAL);
+	EXPECT_EQ(blobfit_run(&px, BLOBFIT_DISC, &bad, 0, &r), -EINVAL);
+	bad.radius = -1;
+	EXPECT_EQ(blobfit_run(&px, BLOBFIT_DISC, &bad, 10, &r), -EDOM);
+	px.n = 5;
+	EXPECT_EQ(blobfit_run(&px, BLOBFIT_DISC, &cases[0].seed, 10, &r), -EINVAL);
+}
+
+// Arbitrary frames (noise, salt, flat grey, random discs) with the fit on
+// and tiny output capacities: never more blobs than the capacity, every
+// centroid and covariance finite and near the frame.
+TEST(Blob, FitSurvivesArbitraryFrames)
+{
+	const int w = 97, h = 61;
+	blob_params bp;
+	blob_params_default(&bp);
+	bp.min_roundness = 0;
+	blob_extractor *ex = nullptr;
+	ASSERT_EQ(blob_extractor_create(&ex, &bp, w, h), 0);
+	std::vector<uint8_t> img(w * h);
+	sim_rng rng;
+	sim_rng_seed(&rng, 2027);
+	blob out[8];
+	long total = 0;
+	for (int it = 0; it < 2000; it++) {
+		int mode = it % 4;
+		for (auto &p : img) {
+			uint64_t r = sim_rng_next(&rng);
+			p = mode == 0 ? (uint8_t)r : mode == 1 ? ((r & 7) == 0 ? 255 : (uint8_t)(r & 15))
+				       : mode == 2 ? (uint8_t)(40 + r % 60) : (uint8_t)(r % 4);
+		}
+		if (mode == 3)
+			for (int k = 0; k < 6; k++) {
+				int cx = (int)(sim_rng_next(&rng) % w), cy = (int)(sim_rng_next(&rng) % h);
+				int rr = 1 + (int)(sim_rng_next(&rng) % 5), v = 200 + (int)(sim_rng_next(&rng) % 56);
+				for (int y = cy - rr; y <= cy + rr; y++)
+					for (int x = cx - rr; x <= cx + rr; x++)
+						if (x >= 0 && y >= 0 && x < w && y < h &&
+						    (x - cx) * (x - cx) + (y - cy) * (y - cy) <= rr * rr)
+							img[y * w + x] = (uint8_t)v;
+			}
+		size_t cap = (size_t)(it % 7) + 1;
+		int n = blob_extract(ex, img.data(), w, nullptr, out, cap);
+		if (n < 0)
+			continue;
+		ASSERT_LE((size_t)n, cap);
+		for (int i = 0; i < n; i++) {
+			ASSERT_TRUE(std::isfinite(out[i].x) && std::isfinite(out[i].y)) << it;
+			ASSERT_TRUE(std::isfinite(out[i].cov[0]) && std::isfinite(out[i].cov[2])) << it;
+			ASSERT_GT(out[i].x, -10);
+			ASSERT_LT(out[i].x, w + 10);
+			ASSERT_GT(out[i].y, -10);
+			ASSERT_LT(out[i].y, h + 10);
+		}
+		total += n;
+	}
+	EXPECT_GT(total, 1000);
 	blob_extractor_destroy(ex);
 }
 

@@ -26,6 +26,13 @@ doppel_add_gtest(firmware_atomic_file_test
   LABELS firmware
   SANITIZED)
 
+# Issue 15: centroids, cut and merged blobs on frames from an independent
+# renderer (test_blob_hard.cpp), against a slow reference fit.
+doppel_add_gtest(firmware_blob_hard_test
+  SOURCES test_blob_hard.cpp
+  LIBS doppel::vision doppel::sim
+  LABELS firmware)
+
 doppel_add_gtest(firmware_json_test
   SOURCES test_json.cpp
   LIBS doppel::vision
@@ -45,6 +52,7 @@ doppel_add_gtest(firmware_track_test
 # The portable (non-SSE2) scan path that ARM boxes run, built here on x86.
 doppel_add_gtest(firmware_blob_portable_test
   SOURCES test_blob.cpp ${PROJECT_SOURCE_DIR}/firmware/src/vision/blob.c
+          ${PROJECT_SOURCE_DIR}/firmware/src/vision/blobfit.c
   LIBS doppel::sim
   LABELS firmware)
 target_compile_definitions(firmware_blob_portable_test PRIVATE BLOB_PORTABLE)

@@ -11,6 +11,7 @@
 extern "C" {
 #include "sim/sim.h"
 #include "vision/blob.h"
+#include "vision/blobfit.h"
 }
 
 namespace {
@@ -75,7 +76,8 @@ struct Case {
 	const char *legend;
 	double rmin, rmax, pmin, pmax, noise, blur;
 	double max_rms, min_recall;
-	int refine = -1; // blob_params.refine_grow; -1 keeps the default (1)
+	int refine = -1; // blob_params.refine_grow; -1 keeps the default (1); 0 also
+	                 // turns the model fit off (the plain threshold centroid)
 };
 
 void PrintTo(const Case &c, std::ostream *os) { *os << c.legend; }
@@ -98,6 +100,8 @@ TEST_P(BlobAccuracy, MeetsBars)
 	bp.max_blobs = 1024;
 	if (c.refine >= 0)
 		bp.refine_grow = c.refine;
+	if (c.refine == 0)
+		bp.fit = 0;
 	blob_extractor *ex = nullptr;
 	ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
 	sim_rng rng;
@@ -203,6 +207,8 @@ TEST(Blob, MatchesFloodFillReferenceOnRandomImagesOfOddSizes)
 			blob_params bp;
 			blob_params_default(&bp);
 			bp.refine_grow = 0; // compare the raw (pixel - threshold) centroids
+			bp.fit = 0;
+			bp.min_snr = 0;
 			bp.threshold = 100;
 			bp.min_roundness = 0;
 			bp.max_area = 1u << 30;
@@ -244,6 +250,8 @@ TEST(Blob, StripesGiveTheSameBlobsAsPixels)
 	blob_params bp;
 	blob_params_default(&bp);
 	bp.refine_grow = 0; // compare the raw (pixel - threshold) centroids
+	bp.fit = 0;
+	bp.min_snr = 0;
 	blob_extractor *ex = nullptr;
 	ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
 	bp.max_blobs = 1024;
@@ -349,7 +357,7 @@ TEST(Blob, FiltersAndCap)
 	sim_renderer_destroy(r);
 }
 
-TEST(Blob, TouchingMarkersAreFlaggedMerged)
+TEST(Blob, TouchingMarkersAreSplitOrFlaggedMerged)
 {
 	sim_render_params rp;
 	sim_render_params_default(&rp);
@@ -366,21 +374,37 @@ TEST(Blob, TouchingMarkersAreFlaggedMerged)
 		{ "one above the other", 0, 5.5, 1 },
 		{ "diagonal", 4, 4, 1 },
 	};
-	blob_params bp;
-	blob_params_default(&bp);
-	blob_extractor *ex = nullptr;
-	ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
-	for (auto &c : cases) {
-		std::vector<sim_disc> d = { { 300, 200, 3, 200, 0 } };
-		if (c.dx != 0 || c.dy != 0)
-			d.push_back(sim_disc{ 300 + c.dx, 200 + c.dy, 3, 200, 1 });
-		Frame f;
-		ASSERT_EQ(sim_render(r, d.data(), d.size(), f.px.data(), W), 0);
-		blob out[4];
-		ASSERT_EQ(blob_extract(ex, f.px.data(), W, nullptr, out, 4), 1) << c.legend;
-		EXPECT_EQ(!!(out[0].flags & BLOB_MERGED), c.merged) << c.legend;
+	for (int fit = 0; fit <= 1; fit++) {
+		blob_params bp;
+		blob_params_default(&bp);
+		bp.fit = fit;
+		blob_extractor *ex = nullptr;
+		ASSERT_EQ(blob_extractor_create(&ex, &bp, W, H), 0);
+		for (auto &c : cases) {
+			std::vector<sim_disc> d = { { 300, 200, 3, 200, 0 } };
+			if (c.dx != 0 || c.dy != 0)
+				d.push_back(sim_disc{ 300 + c.dx, 200 + c.dy, 3, 200, 1 });
+			Frame f;
+			ASSERT_EQ(sim_render(r, d.data(), d.size(), f.px.data(), W), 0);
+			blob out[4];
+			int n = blob_extract(ex, f.px.data(), W, nullptr, out, 4);
+			if (!fit || !c.merged) {
+				// Without the fit a touching pair is one blob, flagged.
+				ASSERT_EQ(n, 1) << c.legend;
+				EXPECT_EQ(!!(out[0].flags & BLOB_MERGED), c.merged) << c.legend;
+				continue;
+			}
+			// With the fit it is split into the two markers.
+			ASSERT_EQ(n, 2) << c.legend;
+			Score s;
+			score(d, out, n, s);
+			EXPECT_EQ(s.found, 2) << c.legend;
+			EXPECT_LT(s.rms(), 0.02) << c.legend;
+			for (int i = 0; i < n; i++)
+				EXPECT_EQ(out[i].flags & (BLOB_SPLIT | BLOB_MERGED), BLOB_SPLIT) << c.legend;
+		}
+		blob_extractor_destroy(ex);
 	}
-	blob_extractor_destroy(ex);
 	sim_renderer_destroy(r);
 }
 
@@ -476,6 +500,108 @@ TEST(Blob, RejectsBadArguments)
 	EXPECT_EQ(blob_extract(ex, img.data(), 64, m, out, 1), -EINVAL);
 	EXPECT_EQ(blob_extract(ex, img.data(), 32, nullptr, out, 1), -EINVAL);
 	blob_mask_destroy(m);
+	blob_extractor_destroy(ex);
+}
+
+// The solver itself: on images drawn from its own model (noise-free) every
+// model recovers its parameters; bad arguments are refused. (Accuracy on
+// images that are not the model's is test_blob_hard.cpp's job.)
+TEST(BlobFit, RecoversItsOwnModelAndRefusesBadInput)
+{
+	static blobfit_pixels px;
+	blobfit_pixels_init(&px);
+	struct {
+		blobfit_model m;
+		blobfit_state truth, seed;
+	} cases[] = {
+		{ BLOBFIT_DISC, { 20.3, 19.6, 180, 2.4, 0.7, 5, 0, 0, 0, 0, 0, 0 },
+		  { 20.5, 19.4, 150, 2.0, 0.6, 4, 0, 0, 0, 0, 0, 0 } },
+		{ BLOBFIT_CUT, { 20.3, 19.6, 180, 3.0, 0.6, 5, 0.7, 0.8, 0, 0, 0, 0 },
+		  { 20.1, 19.4, 160, 2.8, 0.6, 4, 0.6, 0.9, 0, 0, 0, 0 } },
+		{ BLOBFIT_PAIR, { 18.8, 19.6, 180, 2.0, 0.6, 5, 0, 0, 21.4, 20.1, 150, 0.8 },
+		  { 18.6, 19.5, 160, 1.8, 0.6, 4, 0, 0, 21.6, 20.2, 160, 0.5 } },
+	};
+	for (auto &c : cases) {
+		px.n = 0;
+		for (int y = 12; y < 28; y++)
+			for (int x = 12; x < 28; x++) {
+				px.x[px.n] = (float)x;
+				px.y[px.n] = (float)y;
+				px.v[px.n] = (float)blobfit_eval(&px, c.m, &c.truth, x, y);
+				px.n++;
+			}
+		blobfit_result r;
+		ASSERT_EQ(blobfit_run(&px, c.m, &c.seed, 30, &r), 0) << c.m;
+		EXPECT_NEAR(r.s.x, c.truth.x, 2e-3) << c.m;
+		EXPECT_NEAR(r.s.y, c.truth.y, 2e-3) << c.m;
+		EXPECT_NEAR(r.s.radius, c.truth.radius, 1e-2) << c.m;
+		EXPECT_LT(r.rms, 0.05) << c.m;
+		EXPECT_GT(r.cov[0], 0) << c.m;
+		if (c.m == BLOBFIT_PAIR) {
+			EXPECT_NEAR(r.s.x2, c.truth.x2, 2e-3);
+			EXPECT_NEAR(r.s.y2, c.truth.y2, 2e-3);
+			EXPECT_NEAR(r.s.overlap, c.truth.overlap, 0.05);
+		}
+	}
+	blobfit_result r;
+	blobfit_state bad = cases[0].seed;
+	EXPECT_EQ(blobfit_run(&px, (blobfit_model)7, &bad, 10, &r), -EINVAL);
+	EXPECT_EQ(blobfit_run(&px, BLOBFIT_DISC, &bad, 0, &r), -EINVAL);
+	bad.radius = -1;
+	EXPECT_EQ(blobfit_run(&px, BLOBFIT_DISC, &bad, 10, &r), -EDOM);
+	px.n = 5;
+	EXPECT_EQ(blobfit_run(&px, BLOBFIT_DISC, &cases[0].seed, 10, &r), -EINVAL);
+}
+
+// Arbitrary frames (noise, salt, flat grey, random discs) with the fit on
+// and tiny output capacities: never more blobs than the capacity, every
+// centroid and covariance finite and near the frame.
+TEST(Blob, FitSurvivesArbitraryFrames)
+{
+	const int w = 97, h = 61;
+	blob_params bp;
+	blob_params_default(&bp);
+	bp.min_roundness = 0;
+	blob_extractor *ex = nullptr;
+	ASSERT_EQ(blob_extractor_create(&ex, &bp, w, h), 0);
+	std::vector<uint8_t> img(w * h);
+	sim_rng rng;
+	sim_rng_seed(&rng, 2027);
+	blob out[8];
+	long total = 0;
+	for (int it = 0; it < 2000; it++) {
+		int mode = it % 4;
+		for (auto &p : img) {
+			uint64_t r = sim_rng_next(&rng);
+			p = mode == 0 ? (uint8_t)r : mode == 1 ? ((r & 7) == 0 ? 255 : (uint8_t)(r & 15))
+				       : mode == 2 ? (uint8_t)(40 + r % 60) : (uint8_t)(r % 4);
+		}
+		if (mode == 3)
+			for (int k = 0; k < 6; k++) {
+				int cx = (int)(sim_rng_next(&rng) % w), cy = (int)(sim_rng_next(&rng) % h);
+				int rr = 1 + (int)(sim_rng_next(&rng) % 5), v = 200 + (int)(sim_rng_next(&rng) % 56);
+				for (int y = cy - rr; y <= cy + rr; y++)
+					for (int x = cx - rr; x <= cx + rr; x++)
+						if (x >= 0 && y >= 0 && x < w && y < h &&
+						    (x - cx) * (x - cx) + (y - cy) * (y - cy) <= rr * rr)
+							img[y * w + x] = (uint8_t)v;
+			}
+		size_t cap = (size_t)(it % 7) + 1;
+		int n = blob_extract(ex, img.data(), w, nullptr, out, cap);
+		if (n < 0)
+			continue;
+		ASSERT_LE((size_t)n, cap);
+		for (int i = 0; i < n; i++) {
+			ASSERT_TRUE(std::isfinite(out[i].x) && std::isfinite(out[i].y)) << it;
+			ASSERT_TRUE(std::isfinite(out[i].cov[0]) && std::isfinite(out[i].cov[2])) << it;
+			ASSERT_GT(out[i].x, -10);
+			ASSERT_LT(out[i].x, w + 10);
+			ASSERT_GT(out[i].y, -10);
+			ASSERT_LT(out[i].y, h + 10);
+		}
+		total += n;
+	}
+	EXPECT_GT(total, 1000);
 	blob_extractor_destroy(ex);
 }
 

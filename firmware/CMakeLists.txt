@@ -15,7 +15,7 @@ doppel_add_library(vision
           src/vision/recon.c src/vision/hungarian.c src/vision/track.c src/vision/pipeline.c
           src/vision/markerset.c
   PUBLIC_INCLUDE ${CMAKE_CURRENT_SOURCE_DIR}/src
-  LIBS doppel::common m
+  LIBS doppel::common doppel::fileio m
   PRIVATE_LIBS PkgConfig::CJSON)
 
 doppel_add_library(sim

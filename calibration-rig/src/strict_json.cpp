@@ -11,6 +11,8 @@ namespace doppel::calib
 nlohmann::json parseStrictJson(const std::string &text, const std::string &path)
 {
 	using nlohmann::json;
+	if (text.find_first_not_of(" \t\r\n") == std::string::npos)
+		throw Error(path + ": empty file, not JSON");
 	if (size_t nul = text.find('\0'); nul != std::string::npos)
 		throw Error(path + ": not valid JSON (NUL byte at byte " + std::to_string(nul) + ")");
 	constexpr size_t kMaxMembers = 1024; // keys per object: far above any real file
@@ -34,8 +36,11 @@ nlohmann::json parseStrictJson(const std::string &text, const std::string &path)
 	};
 	try {
 		return json::parse(text, checkKeys);
-	} catch (const json::exception &e) {
-		throw Error(path + ": not valid JSON (" + std::string(e.what()) + ")");
+	} catch (const json::parse_error &e) {
+		// The library's own text names its internals; the byte is what helps.
+		throw Error(path + ": not valid JSON (syntax error at byte " + std::to_string(e.byte) + ")");
+	} catch (const json::exception &) {
+		throw Error(path + ": not valid JSON");
 	}
 }
 

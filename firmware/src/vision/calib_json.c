@@ -4,11 +4,11 @@
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
-#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "doppel/calib_check.h"
+#include "io/atomic_file.h"
 #include "vision/json.h"
 
 static int parse_camera(const cJSON *jc, int idx, const char *name, struct camera *c, char *err,
@@ -201,30 +201,17 @@ int calib_json_write(FILE *f, const struct calib *c)
 
 int calib_json_save(const char *path, const struct calib *c)
 {
-	/* Atomic: a temporary file in the same folder, renamed into place. */
-	size_t n = strlen(path);
-	char *tmp = malloc(n + 16);
-	FILE *f;
-	int rc;
+	/* Atomic and synced: the calibration the daemon starts from must never
+	 * be half a file. */
+	struct atomic_file out;
+	char err[64];
+	int rc = atomic_file_open(&out, path, ATOMIC_FILE_FSYNC, err, sizeof(err));
 
-	if (!tmp)
-		return -ENOMEM;
-	snprintf(tmp, n + 16, "%s.tmp%ld", path, (long)getpid());
-	f = fopen(tmp, "w");
-	if (!f) {
-		rc = -errno;
-		free(tmp);
+	if (rc)
+		return rc;
+	if ((rc = calib_json_write(out.f, c))) {
+		atomic_file_abort(&out);
 		return rc;
 	}
-	rc = calib_json_write(f, c);
-	if (fflush(f) != 0 && !rc)
-		rc = -errno;
-	if (fclose(f) != 0 && !rc)
-		rc = -errno;
-	if (!rc && rename(tmp, path) != 0)
-		rc = -errno;
-	if (rc)
-		remove(tmp);
-	free(tmp);
-	return rc;
+	return atomic_file_commit(&out, err, sizeof(err));
 }

@@ -1,4 +1,5 @@
 /* json.c - checked JSON field access (see json.h). */
+#define _POSIX_C_SOURCE 200809L
 #include "vision/json.h"
 
 #include <errno.h>
@@ -7,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static int read_whole_file(const char *path, char **text, size_t *len)
 {
@@ -15,8 +17,13 @@ static int read_whole_file(const char *path, char **text, size_t *len)
 	size_t cap = 0, n = 0;
 	int rc = 0;
 
+	struct stat st;
 	if (!f)
 		return -errno;
+	if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+		fclose(f);
+		return -EISDIR;
+	}
 	for (;;) {
 		size_t got;
 		if (n + 4096 + 1 > cap) {
@@ -104,6 +111,9 @@ int json_parse_document(const char *text, size_t len, const char *name, cJSON **
 	char path[128] = "";
 	int too_many = 0;
 
+	*root = NULL;
+	if (strspn(text, " \t\r\n") >= len)
+		return json_fail(err, errlen, name, "(document)", "empty file");
 	*root = cJSON_ParseWithLengthOpts(text, len, &end, 0);
 	if (!*root)
 		return json_fail(err, errlen, name, "(document)", "not valid JSON");

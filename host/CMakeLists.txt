@@ -15,6 +15,7 @@ doppel_add_library(solve
   SOURCES src/solve/marker_set.cpp src/solve/rigid_fit.cpp src/solve/two_bone_ik.cpp
           src/solve/pose_solver.cpp src/solve/performer_calibration.cpp
           src/solve/evaluation.cpp src/solve/sequence.cpp src/solve/shoulder_fit.cpp
+          src/solve/score.cpp src/solve/routine_segmenter.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::model)
 

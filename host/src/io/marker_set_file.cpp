@@ -66,6 +66,13 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 				fail(source, f + ".human_segment", "segment already has a cluster");
 		c.originInSegment = vec3(member(cls[i], "nominal_origin_in_segment", source, f), source,
 					 f + ".nominal_origin_in_segment", 2.0);
+		if (const json *r = optionalMember(cls[i], "placement_range_m"))
+			c.placementRange = number(*r, source, f + ".placement_range_m", 0.0, 0.3);
+		if (const json *v = optionalMember(cls[i], "above_vertex_m")) {
+			c.aboveVertex = number(*v, source, f + ".above_vertex_m", 0.0, 0.1);
+			if (c.segment != model::kHead)
+				fail(source, f + ".above_vertex_m", "only a head cluster sits on the vertex");
+		}
 		ms.clusters.push_back(c);
 	}
 	const json &mks = member(j, "markers", source, "");
@@ -99,10 +106,15 @@ MarkerSet parseMarkerSet(const std::string &text, const std::string &source)
 			m.segment = ms.clusters[*ci].segment;
 			m.offsetInSegment = ms.clusters[*ci].originInSegment + m.inCluster;
 			ms.clusters[*ci].markers.push_back(static_cast<int>(ms.markers.size()));
+			if (optionalMember(e, "placement_range_m"))
+				fail(source, f + ".placement_range_m",
+				     "a cluster marker moves with its cluster's placement_range_m");
 		} else {
 			m.segment = segmentField(member(e, "human_segment", source, f), source, f + ".human_segment");
 			m.offsetInSegment = vec3(member(e, "nominal_offset_in_segment", source, f), source,
 						 f + ".nominal_offset_in_segment", 2.0);
+			if (const json *r = optionalMember(e, "placement_range_m"))
+				m.placementRange = number(*r, source, f + ".placement_range_m", 0.0, 0.3);
 		}
 		ms.markers.push_back(m);
 	}

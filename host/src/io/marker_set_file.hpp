@@ -12,7 +12,8 @@ namespace doppel::io {
 // format/version, unknown segment names, duplicate labels or wire ids,
 // wire ids outside 0..254, clusters with fewer than 3 markers, markers of an
 // unknown cluster, coordinates beyond 2 m, a human_segments list that is not
-// the human model's.
+// the human model's, placement ranges outside 0..0.3 m, above_vertex_m
+// (0..0.1 m) on a cluster that is not on the head.
 solve::MarkerSet parseMarkerSet(const std::string &text, const std::string &source);
 solve::MarkerSet loadMarkerSet(const std::string &path);
 

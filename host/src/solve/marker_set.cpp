@@ -42,4 +42,26 @@ std::optional<int> MarkerSet::clusterOn(int segment) const
 	return std::nullopt;
 }
 
+void MarkerSet::setClusterOrigin(int cluster, const Vec3 &origin)
+{
+	Cluster &c = clusters[static_cast<size_t>(cluster)];
+	c.originInSegment = origin;
+	for (int mi : c.markers)
+		markers[static_cast<size_t>(mi)].offsetInSegment = origin + markers[static_cast<size_t>(mi)].inCluster;
+}
+
+MarkerSet placedOnBody(const MarkerSet &set, const model::Skeleton &skeleton)
+{
+	MarkerSet out = set;
+	for (size_t i = 0; i < out.clusters.size(); ++i) {
+		const Cluster &c = out.clusters[i];
+		if (c.aboveVertex < 0.0 || c.segment < 0 || c.segment >= model::kSegmentCount)
+			continue;
+		const Vec3 vertex = skeleton.tip[static_cast<size_t>(c.segment)];
+		out.setClusterOrigin(static_cast<int>(i), Vec3(c.originInSegment.x, vertex.y + c.aboveVertex,
+								 c.originInSegment.z));
+	}
+	return out;
+}
+
 } // namespace doppel::solve

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "model/human_model.hpp"
 #include "model/rotvec.hpp"
 
 namespace doppel::solve {
@@ -22,6 +23,14 @@ struct Cluster {
 	int segment = -1;             // model::Segment
 	Vec3 originInSegment{0.0};
 	std::vector<int> markers;     // indices into MarkerSet::markers
+	// How far (metres, any direction) the cluster may sit from its nominal
+	// place on a player: originInSegment is only the starting point, the
+	// performer calibration measures the placement.
+	double placementRange = 0.05;
+	// A cluster worn on the top of the head (a cap): its nominal origin is
+	// this far (metres) above the vertex, which moves with the player's
+	// head (placedOnBody); < 0 = a fixed nominal origin.
+	double aboveVertex = -1.0;
 };
 
 struct MarkerDef {
@@ -31,6 +40,9 @@ struct MarkerDef {
 	Vec3 inCluster{0.0};          // position in the cluster frame (cluster markers)
 	int segment = -1;             // model::Segment the marker rides on
 	Vec3 offsetInSegment{0.0};    // position in the segment frame (all markers)
+	// Single markers: how far (metres) a player may wear it from its
+	// nominal offset (clusters: the cluster's placementRange).
+	double placementRange = 0.02;
 };
 
 struct MarkerSet {
@@ -46,6 +58,15 @@ struct MarkerSet {
 	std::optional<int> singleMarkerOn(int segment) const;
 	// The cluster on a segment, if any.
 	std::optional<int> clusterOn(int segment) const;
+	// Move a cluster's origin (segment frame) and its markers with it.
+	void setClusterOrigin(int cluster, const Vec3 &originInSegment);
 };
+
+// The marker set at its nominal places on a body: clusters worn on the top
+// of the head (aboveVertex >= 0) sit aboveVertex over the skeleton's vertex
+// (head origin + tip), keeping the nominal x and z; everything else as
+// given. What a synthesiser places at "nominal" and what the calibration
+// starts from.
+MarkerSet placedOnBody(const MarkerSet &set, const model::Skeleton &skeleton);
 
 } // namespace doppel::solve

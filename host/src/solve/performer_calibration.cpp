@@ -8,11 +8,13 @@
 #include "model/anthropometry.hpp"
 #include "model/body_shape.hpp"
 #include "solve/percentile.hpp"
+#include "solve/score.hpp"
 #include "solve/shoulder_fit.hpp"
 
 namespace doppel::solve {
 
 using namespace model;
+using CF = CalibrationFrame;
 
 namespace {
 
@@ -31,85 +33,57 @@ Quat levelHeading(const Quat &pelvis)
 	return glm::angleAxis(std::atan2(fwd.x, fwd.z), Vec3(0, 1, 0));
 }
 
-struct Sample {
-	SegmentPose pelvis, chest;
-	const MarkerFrame *frame;
-};
+Vec3 inFrame(const RigidPose &p, const Vec3 &world) { return glm::conjugate(p.rotation) * (world - p.position); }
+Vec3 toWorld(const RigidPose &p, const Vec3 &local) { return p.rotation * local + p.position; }
 
-// Stature (metres) from how high the head origin (the neck joint, placed by
-// the head cluster pose and the marker set's nominal cluster offset) stands
-// above the foot markers; 0 when fewer than 10 frames show the head cluster
-// with the performer upright, or a foot marker is never seen.
-//
-// Only standing frames say it: frames where both foot markers are within
-// 3 cm of their lowest (flat on the floor; all upright frames when fewer
-// than 10 qualify), and of those the 90th
-// percentile head height (upright, not nodding or bending; a high percentile
-// rather than the maximum so that a few noisy frames do not set it). A flat
-// foot's marker sits at the ankle joint's height in the marker set (offset
-// along the foot, none up), so the height measured is the neck above the
-// ankle: the body shape's neckAboveAnkle (0.776 H for the CMU mean) times the
-// stature. The floor's own height is not needed.
-//
-// Why not the cap's height above the floor less the marker radius (7.5 mm,
-// booth13's 15 mm markers) and cap plus hair (~5 mm), as a cap on top of the
-// head would give: the marker set places the head cluster a fixed 0.20 m
-// above the head origin, while the body shape puts the vertex 0.19 H above it
-// (CMU mean; 0.14 H in the published proportions). The cluster then sits a
-// stature-dependent distance below the vertex, which would bias that reading
-// by several per cent across 1.50-1.90 m. Measured from the head origin, the
-// reading rests on the same nominal cluster offset the solver places the
-// head with. On a real booth the two agree only if the nominal offset fits
-// the player's head.
-double statureFromHead(const std::vector<Sample> &samples, const MarkerSet &set, int headCl,
-		       const BodyShape &body)
+// Inverse-variance combination of two estimates, per axis.
+PointEstimate fuse(const PointEstimate &a, const PointEstimate &b)
 {
-	auto lfoot = set.singleMarkerOn(kLFoot), rfoot = set.singleMarkerOn(kRFoot);
-	struct Row {
-		double head, foot[2];
-	};
-	// Upright: the pelvis-to-head line within 45 deg of vertical (standing,
-	// walking, leaning; not lying on the floor). Scale-free, as the head's
-	// height above the pelvis origin differs between skeletons (0.28 m on
-	// CMU subject 16, whose Hips joint sits high, 0.5 m in the prior).
-	const double kUprightCos = std::sqrt(0.5); // cos 45 deg
-	std::vector<Row> rows;
-	std::vector<double> footY[2];
-	for (const Sample &s : samples) {
-		auto h = clusterSegmentPose(*s.frame, set, headCl);
-		if (!h)
-			continue;
-		const Vec3 trunk = h->position - s.pelvis.position;
-		if (!(trunk.y > kUprightCos * glm::length(trunk)))
-			continue;
-		Row r{h->position.y, {NAN, NAN}};
-		int side = 0;
-		for (auto fm : {lfoot, rfoot}) {
-			if (fm) {
-				if (const ObservedMarker *om = findMarker(*s.frame, *fm)) {
-					r.foot[side] = om->position.y;
-					footY[side].push_back(om->position.y);
-				}
-			}
-			++side;
-		}
-		rows.push_back(r);
+	PointEstimate r;
+	for (int i = 0; i < 3; ++i) {
+		const double sa = std::max(a.sigma[i], 1e-4), sb = std::max(b.sigma[i], 1e-4);
+		const double wa = 1.0 / (sa * sa), wb = 1.0 / (sb * sb);
+		r.value[i] = (wa * a.value[i] + wb * b.value[i]) / (wa + wb);
+		r.sigma[i] = 1.0 / std::sqrt(wa + wb);
 	}
-	if (rows.size() < 10 || footY[0].empty() || footY[1].empty())
-		return 0.0;
-	const double flat[2] = {percentileOf(footY[0], 0.05), percentileOf(footY[1], 0.05)};
-	std::vector<double> standing, all;
-	for (const Row &r : rows) {
-		double above = r.head - 0.5 * (flat[0] + flat[1]);
-		all.push_back(above);
-		if (r.foot[0] <= flat[0] + 0.03 && r.foot[1] <= flat[1] + 0.03)
-			standing.push_back(above);
-	}
-	double neck = percentileOf(standing.size() >= 10 ? standing : all, 0.9);
-	return neck / body.neckAboveAnkle;
+	r.source = a.source == b.source ? a.source : EstimateSource::Combined;
+	return r;
 }
 
+Estimate fuse(const Estimate &a, const Estimate &b)
+{
+	const double sa = std::max(a.sigma, 1e-4), sb = std::max(b.sigma, 1e-4);
+	const double wa = 1.0 / (sa * sa), wb = 1.0 / (sb * sb);
+	Estimate r;
+	r.value = (wa * a.value + wb * b.value) / (wa + wb);
+	r.sigma = 1.0 / std::sqrt(wa + wb);
+	r.source = a.source == b.source ? a.source : EstimateSource::Combined;
+	return r;
+}
+
+PointEstimate point(const Vec3 &v, double sigma, EstimateSource s) { return {v, Vec3(sigma), s}; }
+PointEstimate point(const Vec3 &v, const Vec3 &sigma, EstimateSource s) { return {v, sigma, s}; }
+Vec3 hypot3(const Vec3 &a, double b) { return glm::sqrt(a * a + Vec3(b * b)); }
+
+// A uniform spread over +-range has standard deviation range / sqrt(3).
+double uniformSigma(double range) { return range / std::sqrt(3.0); }
+
+int stepIndex(RoutineStep s) { return static_cast<int>(s); }
+
 } // namespace
+
+const char *sourceName(EstimateSource s)
+{
+	switch (s) {
+	case EstimateSource::Measured:
+		return "measured";
+	case EstimateSource::Combined:
+		return "combined";
+	case EstimateSource::Prior:
+		break;
+	}
+	return "prior";
+}
 
 std::string CalibrationReport::summary() const
 {
@@ -126,227 +100,629 @@ std::string CalibrationReport::summary() const
 			   << (shoulderFitted[s] ? std::to_string(static_cast<int>(std::lround(shoulderFitRms[s] * 1000.0))) + " mm rms"
 						 : std::string("no"));
 	}
+	ss << "; neck " << (neckMeasured ? "measured" : "prior") << " (" << static_cast<int>(neckRangeDegrees)
+	   << " deg), hips " << sourceName(hip[0].source) << "/" << sourceName(hip[1].source);
+	ss << "; steps used:";
+	bool any = false;
+	for (const StepReport &s : steps)
+		if (s.used) {
+			ss << " " << routineStep(s.step).name;
+			any = true;
+		}
+	if (!any)
+		ss << " none";
+	if (quickStart)
+		ss << " (quick start)";
 	return ss.str();
+}
+
+std::vector<std::string> CalibrationReport::missed() const
+{
+	std::vector<std::string> out;
+	for (const StepReport &s : steps)
+		if (!s.used)
+			out.push_back(std::string(routineStep(s.step).name) + ": " + s.note);
+	return out;
+}
+
+CalibrationFrame calibrationFrame(const MarkerFrame &f, const MarkerSet &set)
+{
+	CalibrationFrame c;
+	c.t = f.t;
+	const int segs[3] = {kPelvis, kChest, kHead};
+	for (int i = 0; i < 3; ++i) {
+		auto ci = set.clusterOn(segs[i]);
+		if (!ci)
+			continue;
+		if (auto sp = clusterSegmentPose(f, set, *ci)) {
+			c.cluster[i].rotation = sp->rotation;
+			c.cluster[i].position = sp->position + sp->rotation * set.clusters[*ci].originInSegment;
+			c.hasCluster[i] = true;
+		}
+	}
+	const int ends[4] = {kLHand, kRHand, kLFoot, kRFoot};
+	for (int i = 0; i < 4; ++i) {
+		auto mi = set.singleMarkerOn(ends[i]);
+		if (!mi)
+			continue;
+		if (const ObservedMarker *om = findMarker(f, *mi)) {
+			c.marker[i] = om->position;
+			c.hasMarker[i] = true;
+		}
+	}
+	return c;
+}
+
+PerformerCalibrator::PerformerCalibrator(MarkerSet set, CalibrationOptions options)
+    : set_(std::move(set)), options_(std::move(options))
+{
+}
+
+void PerformerCalibrator::add(const MarkerFrame &frame)
+{
+	if (skipped_ + 1 < thin_) {
+		++skipped_;
+		return;
+	}
+	skipped_ = 0;
+	frames_.push_back(calibrationFrame(frame, set_));
+	if (static_cast<int>(frames_.size()) > std::max(100, options_.maxFrames)) {
+		// Bounded: drop every other frame and keep one in twice as many
+		// from now on.
+		size_t k = 0;
+		for (size_t i = 0; i < frames_.size(); i += 2)
+			frames_[k++] = frames_[i];
+		frames_.resize(k);
+		thin_ *= 2;
+	}
+}
+
+void PerformerCalibrator::add(const std::vector<MarkerFrame> &frames)
+{
+	for (const MarkerFrame &f : frames)
+		add(f);
+}
+
+PerformerModel PerformerCalibrator::calibrate(CalibrationReport *report) const
+{
+	return calibrateFrames(frames_, set_, options_, report);
 }
 
 PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const MarkerSet &set,
 				  const CalibrationOptions &options, CalibrationReport *report)
 {
-	auto pelvisCl = set.clusterOn(kPelvis), chestCl = set.clusterOn(kChest),
-	     headCl = set.clusterOn(kHead);
+	std::vector<CalibrationFrame> cf;
+	cf.reserve(frames.size());
+	for (const MarkerFrame &f : frames)
+		cf.push_back(calibrationFrame(f, set));
+	return calibrateFrames(cf, set, options, report);
+}
+
+PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, const MarkerSet &set,
+				  const CalibrationOptions &options, CalibrationReport *report)
+{
+	const auto pelvisCl = set.clusterOn(kPelvis), chestCl = set.clusterOn(kChest), headCl = set.clusterOn(kHead);
 	if (!pelvisCl || !chestCl)
 		throw std::invalid_argument("calibration: marker set '" + set.name +
 					    "' has no pelvis or chest cluster");
-
-	std::vector<Sample> samples;
-	Vec3 spine(0.0), neck(0.0);
-	int nNeck = 0;
-	for (const MarkerFrame &f : frames) {
-		auto p = clusterSegmentPose(f, set, *pelvisCl);
-		auto c = clusterSegmentPose(f, set, *chestCl);
-		if (!p || !c)
-			continue;
-		samples.push_back({*p, *c, &f});
-		spine += glm::conjugate(p->rotation) * (c->position - p->position);
-		if (headCl) {
-			if (auto h = clusterSegmentPose(f, set, *headCl)) {
-				neck += glm::conjugate(c->rotation) * (h->position - c->position);
-				++nNeck;
-			}
-		}
-	}
+	// Samples: frames with both trunk clusters.
+	std::vector<const CF *> samples;
+	for (const CF &f : frames)
+		if (f.hasCluster[CF::kPelvisCluster] && f.hasCluster[CF::kChestCluster])
+			samples.push_back(&f);
 	if (samples.size() < 10)
 		throw std::invalid_argument("calibration: only " + std::to_string(samples.size()) +
 					    " frames show both the pelvis and chest clusters; need 10");
-	spine /= static_cast<double>(samples.size());
 
-	// Stature from the standing height of the head origin (see
-	// statureFromHead). When the window never shows the performer upright,
-	// from the trunk's length against the body shape's: a poorer measure
-	// (trunk/stature scatter 6.5 % across the CMU subjects against 1.7 % for
-	// the legs) and one that, like the head-height reading, holds only if the
-	// marker set's cluster offsets place the pelvis, chest and head origins
-	// where the body shape has them (CMU Spine sits about 0.08 H above Hips,
-	// the published xiphoid about 0.21 H above the pelvis origin).
+	const RoutineDetection det = detectRoutine(frames);
+	CalibrationReport rep;
+	rep.framesUsed = static_cast<int>(samples.size());
+	for (int s = 0; s < kRoutineStepCount; ++s) {
+		rep.steps[s].step = static_cast<RoutineStep>(s);
+		rep.steps[s].seen = det.steps[s].frames > 0;
+		rep.steps[s].seconds = det.steps[s].seconds;
+		rep.steps[s].range = det.steps[s].range;
+	}
+	auto stepFrames = [&](RoutineStep s) {
+		std::vector<const CF *> out;
+		for (int i : det.framesOf(s))
+			out.push_back(&frames[static_cast<size_t>(i)]);
+		return out;
+	};
+	auto markStep = [&](RoutineStep s, bool complete, bool used, const std::string &note) {
+		StepReport &r = rep.steps[stepIndex(s)];
+		r.complete = complete;
+		r.used = used;
+		if (!r.seen)
+			r.note = "not seen";
+		else if (!used || !complete)
+			r.note = note;
+	};
+
 	const bool published = options.prior.body == BodyModel::Published;
 	const BodyShape body = published ? publishedBodyShape() : cmuMeanBodyShape();
-	double stature = headCl ? statureFromHead(samples, set, *headCl, body) : 0.0;
-	const bool statureMeasured = stature > 0.0;
+	const Cluster &pelvisC = set.clusters[static_cast<size_t>(*pelvisCl)];
+	const Cluster &chestC = set.clusters[static_cast<size_t>(*chestCl)];
+	const Cluster *headC = headCl ? &set.clusters[static_cast<size_t>(*headCl)] : nullptr;
+	const auto footM = std::array<std::optional<int>, 2>{set.singleMarkerOn(kLFoot), set.singleMarkerOn(kRFoot)};
+	const auto handM = std::array<std::optional<int>, 2>{set.singleMarkerOn(kLHand), set.singleMarkerOn(kRHand)};
+	const double ankleHeightPerH = kMtpHeightPerH - body.toe.y;
+
+	// ---- Standing frames: the stand step, else upright frames with both
+	// feet flat, else upright ones.
+	const std::vector<const CF *> stand = stepFrames(RoutineStep::StandStill);
+	const bool stood = stand.size() >= 20;
+	std::vector<const CF *> upright;
+	{
+		std::vector<const CF *> flat, any;
+		for (const CF *f : samples) {
+			if (!headCl || !f->hasCluster[CF::kHeadCluster])
+				continue;
+			const Vec3 trunk = f->cluster[CF::kHeadCluster].position - f->cluster[CF::kPelvisCluster].position;
+			if (!(trunk.y > std::sqrt(0.5) * glm::length(trunk)))
+				continue;
+			any.push_back(f);
+			bool both = true;
+			for (int side = 0; side < 2; ++side) {
+				const int m = CF::kLFootMarker + side;
+				if (!f->hasMarker[m] || f->marker[m].y > det.footFlatHeight[side] + 0.03)
+					both = false;
+			}
+			if (both)
+				flat.push_back(f);
+		}
+		upright = flat.size() >= 10 ? flat : any;
+	}
+	bool haveFeet[2] = {false, false};
+	for (const CF &f : frames)
+		for (int side = 0; side < 2; ++side)
+			haveFeet[side] = haveFeet[side] || f.hasMarker[CF::kLFootMarker + side];
+
+	// ---- Stature.
+	double stature = 0.0;
+	double statureSigma = 0.0;
 	bool statureFromTrunk = false;
+	const double footOffsetY = footM[0] ? set.markers[static_cast<size_t>(*footM[0])].offsetInSegment.y : 0.0;
+	double floor = options.floorHeight;
+	const bool canMeasure = headCl && upright.size() >= 10 && haveFeet[0] && haveFeet[1];
+	if (canMeasure) {
+		std::vector<double> capY, headOriginY;
+		const std::vector<const CF *> &use = stood ? stand : upright;
+		for (const CF *f : use) {
+			if (!f->hasCluster[CF::kHeadCluster])
+				continue;
+			capY.push_back(f->cluster[CF::kHeadCluster].position.y);
+			const RigidPose &h = f->cluster[CF::kHeadCluster];
+			headOriginY.push_back((h.position - h.rotation * headC->originInSegment).y);
+		}
+		if (capY.size() >= 10) {
+			const double flatMean = 0.5 * (det.footFlatHeight[0] + det.footFlatHeight[1]);
+			const double p = stood ? 0.5 : 0.9;
+			if (headC->aboveVertex >= 0.0) {
+				// The cap over the vertex: stature = its height above the
+				// floor less its clearance. The floor is y = 0 unless the
+				// flat feet say otherwise (ankle height 0.031-0.039 H).
+				const double cap = percentileOf(capY, p);
+				double h = cap - floor - headC->aboveVertex;
+				const double ankle = flatMean - footOffsetY - floor;
+				if (!(ankle > 0.02 * h && ankle < 0.08 * h)) {
+					// The floor from the feet: ankle = ankleHeightPerH H.
+					h = (cap - headC->aboveVertex - flatMean + footOffsetY) / (1.0 - ankleHeightPerH);
+					floor = flatMean - footOffsetY - ankleHeightPerH * h;
+				}
+				stature = h;
+				// A cap off the vertex sits lower on the curved head (5 cm
+				// off: about 1.3 cm), hair; more when never still.
+				statureSigma = stood ? 0.01 : 0.02;
+			} else {
+				const double neck = percentileOf(headOriginY, p) - flatMean;
+				stature = neck / body.neckAboveAnkle;
+				statureSigma = 0.03 * stature;
+			}
+		}
+	}
+	const bool statureMeasured = stature > 0.0;
 	if (!statureMeasured) {
-		// Never upright (lying, crawling): the trunk's length, pelvis origin
-		// to chest origin to head origin, against the body shape's, when the
-		// head cluster was seen; else the prior's stature.
+		Vec3 spine(0.0), neck(0.0);
+		int nNeck = 0;
+		for (const CF *f : samples) {
+			const RigidPose &P = f->cluster[CF::kPelvisCluster], &C = f->cluster[CF::kChestCluster];
+			const Vec3 pOrigin = P.position - P.rotation * pelvisC.originInSegment;
+			const Vec3 cOrigin = C.position - C.rotation * chestC.originInSegment;
+			spine += glm::conjugate(P.rotation) * (cOrigin - pOrigin);
+			if (headC && f->hasCluster[CF::kHeadCluster]) {
+				const RigidPose &H = f->cluster[CF::kHeadCluster];
+				neck += glm::conjugate(C.rotation) * (H.position - H.rotation * headC->originInSegment - cOrigin);
+				++nNeck;
+			}
+		}
+		spine /= static_cast<double>(samples.size());
 		const double shapeTrunk = glm::length(body.chest) + glm::length(body.neck);
 		if (nNeck > 0 && shapeTrunk > 0.0) {
 			stature = (glm::length(spine) + glm::length(neck / static_cast<double>(nNeck))) / shapeTrunk;
 			statureFromTrunk = true;
+			statureSigma = 0.065 * stature;
 		} else {
 			stature = options.prior.stature;
+			statureSigma = 0.1 * stature;
 		}
 	}
-	double scale = std::clamp(stature / options.prior.stature, 0.6, 1.5);
+	const double scale = std::clamp(stature / options.prior.stature, 0.6, 1.5);
 	Proportions pr = options.prior;
 	pr.stature *= scale;
+	const double H = pr.stature;
 	PerformerModel pm;
 	pm.markerSet = set;
 	Skeleton &sk = pm.skeleton;
 	sk = makeSkeleton(pr);
-	sk.offset[kChest] = spine - sk.offset[kAbdomen];
-	sk.tip[kAbdomen] = sk.offset[kChest];
-	if (nNeck > 0) {
-		sk.offset[kHead] = neck / static_cast<double>(nNeck);
-		sk.tip[kChest] = sk.offset[kHead];
-		// The clavicles start at the head origin (as in makeSkeleton), and
-		// the shoulder joint centres keep the body shape's place relative
-		// to it: the measured landmark nearest to them.
-		for (int clav : {kLClavicle, kRClavicle})
-			sk.offset[clav] = sk.offset[kHead];
-	}
-
-	CalibrationReport rep;
-	rep.framesUsed = static_cast<int>(samples.size());
 	rep.scale = scale;
-	rep.stature = pr.stature;
+	rep.stature = H;
 	rep.statureMeasured = statureMeasured;
 	rep.statureFromTrunk = statureFromTrunk;
-	// Limb lengths from the longest root-to-end distances.
+	rep.statureEstimate = {H, statureSigma, statureMeasured ? EstimateSource::Measured : EstimateSource::Prior};
+	markStep(RoutineStep::StandStill, stood, statureMeasured && stood,
+		 stood ? "" : "fewer than 20 still frames: stature from upright frames or the trunk");
+
+	// The nominal places on the body the calibration starts from (the cap
+	// over this stature's vertex).
+	const MarkerSet nominal = placedOnBody(set, sk);
+	const Vec3 pelvisNominal = nominal.clusters[static_cast<size_t>(*pelvisCl)].originInSegment;
+	const Vec3 chestNominal = nominal.clusters[static_cast<size_t>(*chestCl)].originInSegment;
+	const double pelvisSigma = uniformSigma(pelvisC.placementRange);
+	const double chestSigma = uniformSigma(chestC.placementRange);
+	const double shapeSigma = 0.015; // joint centres of the body shape vs a player (CMU scatter 1-2 cm)
+
+	// ---- Neck: SCoRE of the head cluster about the chest cluster.
+	PointEstimate neckInHead, neckInChest;
+	neckInChest = point(-chestNominal + sk.offset[kHead], std::hypot(chestSigma, shapeSigma), EstimateSource::Prior);
+	if (headC) {
+		const Vec3 headNominal = nominal.clusters[static_cast<size_t>(*headCl)].originInSegment;
+		// The vertex of a player differs from the body shape's by the head's
+		// scatter (10 %).
+		Vec3 sig(uniformSigma(headC->placementRange));
+		if (headC->aboveVertex >= 0.0)
+			sig.y = std::hypot(sig.y, 0.1 * sk.tip[kHead].y / std::sqrt(3.0));
+		neckInHead = point(-headNominal, sig, EstimateSource::Prior);
+		std::vector<RigidPose> a, b;
+		for (const CF *f : samples)
+			if (f->hasCluster[CF::kHeadCluster]) {
+				a.push_back(f->cluster[CF::kChestCluster]);
+				b.push_back(f->cluster[CF::kHeadCluster]);
+			}
+		// The head's nominal place carried into the chest frame (the
+		// measured relative pose): as good a neck as the cap's placement.
+		if (!a.empty()) {
+			Vec3 m(0.0);
+			for (size_t i = 0; i < a.size(); ++i)
+				m += inFrame(a[i], toWorld(b[i], neckInHead.value));
+			m /= static_cast<double>(a.size());
+			neckInChest = fuse(neckInChest, point(m, sig, EstimateSource::Prior));
+		}
+		auto sc = scoreCentre(a, b, 20);
+		const bool ok = sc && sc->rangeDegrees >= 25.0 && 2.0 * sc->sigma < 0.02;
+		if (sc) {
+			rep.neckRangeDegrees = sc->rangeDegrees;
+		}
+		if (ok) {
+			const double s = std::hypot(2.0 * sc->sigma, 0.003);
+			neckInChest = fuse(neckInChest, point(sc->inA, s, EstimateSource::Measured));
+			neckInHead = fuse(neckInHead, point(sc->inB, s, EstimateSource::Measured));
+			rep.neckMeasured = true;
+		}
+		const bool headSeen = rep.steps[stepIndex(RoutineStep::Head)].seen;
+		const bool full = det.steps[stepIndex(RoutineStep::Head)].range >= 20.0;
+		markStep(RoutineStep::Head, full, ok && headSeen,
+			 !ok ? "the head turned too little about the chest to locate the neck (need 25 deg)" +
+				       std::string(sc ? " (" + std::to_string(static_cast<int>(sc->rangeDegrees)) + " deg)" : "")
+			     : full ? "" : "a small nod and turn (under 20 deg): the neck located loosely");
+		pm.markerSet.setClusterOrigin(*headCl, -neckInHead.value);
+	} else {
+		markStep(RoutineStep::Head, false, false, "no head cluster in the marker set");
+	}
+	rep.neckInHead = neckInHead;
+	rep.neckInChest = neckInChest;
+
+	// ---- Lumbar pivot: SCoRE of the chest cluster about the pelvis cluster.
+	{
+		std::vector<RigidPose> a, b;
+		for (const CF *f : samples) {
+			a.push_back(f->cluster[CF::kPelvisCluster]);
+			b.push_back(f->cluster[CF::kChestCluster]);
+		}
+		auto sc = scoreCentre(a, b, 20);
+		const bool ok = sc && sc->rangeDegrees >= 10.0 && 2.0 * sc->sigma < 0.03;
+		const Vec3 lumbarPrior = -pelvisNominal + sk.offset[kAbdomen];
+		rep.lumbarInPelvis = point(lumbarPrior, std::hypot(pelvisSigma, shapeSigma), EstimateSource::Prior);
+		rep.lumbarInChest = point(-chestNominal - sk.offset[kChest], std::hypot(chestSigma, shapeSigma),
+					  EstimateSource::Prior);
+		if (sc)
+			rep.lumbarRangeDegrees = sc->rangeDegrees;
+		if (ok) {
+			const double s = std::hypot(2.0 * sc->sigma, 0.01);
+			rep.lumbarInPelvis = point(sc->inA, s, EstimateSource::Measured);
+			rep.lumbarInChest = point(sc->inB, s, EstimateSource::Measured);
+			rep.lumbarMeasured = true;
+		}
+		const bool seen = rep.steps[stepIndex(RoutineStep::Trunk)].seen;
+		const bool full = det.steps[stepIndex(RoutineStep::Trunk)].range >= 15.0;
+		markStep(RoutineStep::Trunk, full, ok && seen,
+			 !ok ? "the trunk bent too little to locate the lumbar pivot"
+			     : full ? "" : "a small bend (under 15 deg): the lumbar pivot located loosely");
+	}
+
+	// ---- Shoulders: sphere fits of the hand markers in the chest cluster.
+	std::optional<SphereFit> shoulderFit[2];
+	PointEstimate shoulder[2];
+	for (int side = 0; side < 2; ++side) {
+		const int upper = kLUpperArm + 4 * side;
+		shoulder[side] = point(neckInChest.value + sk.offset[upper], hypot3(neckInChest.sigma, 0.02),
+				       EstimateSource::Prior);
+		if (!handM[side] || !options.fitShoulders)
+			continue;
+		std::vector<Vec3> hands;
+		for (const CF *f : samples)
+			if (f->hasMarker[CF::kLHandMarker + side])
+				hands.push_back(inFrame(f->cluster[CF::kChestCluster], f->marker[CF::kLHandMarker + side]));
+		shoulderFit[side] = fitShoulderCentre(hands, shoulder[side].value);
+		if (shoulderFit[side]) {
+			const double s = std::hypot(2.0 * shoulderFit[side]->rms, 0.004);
+			shoulder[side] = fuse(shoulder[side], point(shoulderFit[side]->centre, s, EstimateSource::Measured));
+			rep.shoulderFitted[side] = true;
+			rep.shoulderFitRms[side] = shoulderFit[side]->rms;
+		}
+	}
+	{
+		const bool seen = rep.steps[stepIndex(RoutineStep::Arms)].seen;
+		const bool both = rep.shoulderFitted[0] && rep.shoulderFitted[1];
+		markStep(RoutineStep::Arms, both, (rep.shoulderFitted[0] || rep.shoulderFitted[1]),
+			 both ? ""
+			      : rep.shoulderFitted[0] || rep.shoulderFitted[1]
+				? std::string("only the ") + (rep.shoulderFitted[0] ? "left" : "right") +
+					  " arm's circles located its shoulder"
+				: seen ? "the arm circles were too small, bent or all of one size to locate the shoulders"
+				       : "not seen");
+		if (!seen && (rep.shoulderFitted[0] || rep.shoulderFitted[1]))
+			rep.steps[stepIndex(RoutineStep::Arms)].note = "straight-arm motion outside the arms step";
+	}
+
+	// ---- Chest origin (chest cluster frame): the nominal place, the neck
+	// and the shoulders, each with the body shape between them.
+	PointEstimate chestOrigin = point(-chestNominal, chestSigma, EstimateSource::Prior);
+	if (rep.neckMeasured)
+		chestOrigin = fuse(chestOrigin, point(neckInChest.value - sk.offset[kHead],
+						      hypot3(neckInChest.sigma, shapeSigma), EstimateSource::Measured));
+	for (int side = 0; side < 2; ++side)
+		if (rep.shoulderFitted[side])
+			chestOrigin = fuse(chestOrigin,
+					   point(shoulder[side].value - sk.offset[kHead] - sk.offset[kLUpperArm + 4 * side],
+						 hypot3(shoulder[side].sigma, 0.02), EstimateSource::Measured));
+	pm.markerSet.setClusterOrigin(*chestCl, -chestOrigin.value);
+	// The head origin and the shoulders, relative to the chest origin.
+	sk.offset[kHead] = neckInChest.value - chestOrigin.value;
+	sk.tip[kChest] = sk.offset[kHead];
+	for (int side = 0; side < 2; ++side) {
+		const int clav = kLClavicle + 4 * side;
+		sk.offset[clav] = sk.offset[kHead];
+		sk.offset[clav + 1] = shoulder[side].value - chestOrigin.value - sk.offset[clav];
+		sk.tip[clav] = sk.offset[clav + 1];
+		rep.shoulder[side] = shoulder[side];
+	}
+
+	// ---- Hips (pelvis cluster frame).
+	PointEstimate hip[2];
+	double legPrior[2];
+	for (int side = 0; side < 2; ++side) {
+		const int thigh = kLThigh + 4 * side;
+		legPrior[side] = glm::length(sk.offset[thigh + 1]) + glm::length(sk.offset[thigh + 2]);
+		hip[side] = point(-pelvisNominal + sk.offset[thigh], std::hypot(pelvisSigma, shapeSigma), EstimateSource::Prior);
+	}
+	const double legPriorSigma = 0.05; // relative: a player's legs against the stature's
+	auto ankleOf = [&](const CF &f, int side) {
+		const Vec3 off = set.markers[static_cast<size_t>(*footM[side])].offsetInSegment;
+		return f.marker[CF::kLFootMarker + side] - levelHeading(f.cluster[CF::kPelvisCluster].rotation) * off;
+	};
+	// Standing still, the hips are above the ankles by the leg's length.
+	for (int side = 0; side < 2 && stood; ++side) {
+		if (!footM[side])
+			continue;
+		Vec3 m(0.0);
+		int n = 0;
+		for (const CF *f : stand) {
+			if (!f->hasCluster[CF::kPelvisCluster] || !f->hasMarker[CF::kLFootMarker + side])
+				continue;
+			const RigidPose &P = f->cluster[CF::kPelvisCluster];
+			m += inFrame(P, ankleOf(*f, side) + Vec3(0.0, legPrior[side], 0.0));
+			++n;
+		}
+		if (n < 20)
+			continue;
+		m /= static_cast<double>(n);
+		// Feet a little apart or forward of the hips; the leg's prior.
+		hip[side] = fuse(hip[side], point(m, Vec3(0.03, legPriorSigma * legPrior[side], 0.025), EstimateSource::Measured));
+	}
+	// Straight-leg swings: the foot marker on a sphere about the hip.
+	std::optional<SphereFit> hipFit[2];
+	for (int side = 0; side < 2; ++side) {
+		const RoutineStep st = side == 0 ? RoutineStep::LeftLeg : RoutineStep::RightLeg;
+		std::vector<Vec3> feet;
+		if (footM[side])
+			for (const CF *f : stepFrames(st))
+				if (f->hasCluster[CF::kPelvisCluster] && f->hasMarker[CF::kLFootMarker + side])
+					feet.push_back(inFrame(f->cluster[CF::kPelvisCluster], f->marker[CF::kLFootMarker + side]));
+		hipFit[side] = fitShoulderCentre(feet, hip[side].value, hipFitOptions());
+		if (hipFit[side]) {
+			const double s = std::hypot(2.0 * hipFit[side]->rms, 0.005);
+			hip[side] = fuse(hip[side], point(hipFit[side]->centre, s, EstimateSource::Measured));
+		}
+		const bool full = det.steps[stepIndex(st)].range >= 20.0;
+		markStep(st, full && hipFit[side].has_value(), hipFit[side].has_value(),
+			 hipFit[side] ? (full ? "" : "small swings (under 20 deg): the hip located loosely")
+				      : "the leg swings were too small, bent or in one plane to locate the hip");
+	}
+	// The pelvis origin from the hips and the body shape between them.
+	PointEstimate pelvisOrigin;
+	{
+		const Vec3 l = hip[0].value - sk.offset[kLThigh], r = hip[1].value - sk.offset[kRThigh];
+		pelvisOrigin = point(0.5 * (l + r), 0.5 * glm::sqrt(hip[0].sigma * hip[0].sigma + hip[1].sigma * hip[1].sigma),
+				     hip[0].source == hip[1].source ? hip[0].source : EstimateSource::Combined);
+	}
+	pm.markerSet.setClusterOrigin(*pelvisCl, -pelvisOrigin.value);
+	for (int side = 0; side < 2; ++side) {
+		sk.offset[kLThigh + 4 * side] = hip[side].value - pelvisOrigin.value;
+		rep.hip[side] = hip[side];
+	}
+	sk.tip[kPelvis] = 0.5 * (sk.offset[kLThigh] + sk.offset[kRThigh]);
+
+	// ---- Spine: the chest origin in the pelvis frame, through the
+	// measured placements.
+	{
+		const Vec3 pelvisO = pm.markerSet.clusters[static_cast<size_t>(*pelvisCl)].originInSegment;
+		const Vec3 chestO = pm.markerSet.clusters[static_cast<size_t>(*chestCl)].originInSegment;
+		Vec3 spine(0.0);
+		for (const CF *f : samples) {
+			const RigidPose &P = f->cluster[CF::kPelvisCluster], &C = f->cluster[CF::kChestCluster];
+			spine += glm::conjugate(P.rotation) * ((C.position - C.rotation * chestO) - (P.position - P.rotation * pelvisO));
+		}
+		spine /= static_cast<double>(samples.size());
+		sk.offset[kChest] = spine - sk.offset[kAbdomen];
+		sk.tip[kAbdomen] = sk.offset[kChest];
+	}
+
+	// ---- Legs.
+	const double thighPerLeg = body.thigh / (body.thigh + body.shin);
 	for (int side = 0; side < 2; ++side) {
 		const int thigh = kLThigh + 4 * side, shin = thigh + 1, foot = thigh + 2;
-		const int clav = kLClavicle + 4 * side, upper = clav + 1, fore = clav + 2, hand = clav + 3;
-		std::vector<double> legD, armD, footY;
-		auto footM = set.singleMarkerOn(foot), handM = set.singleMarkerOn(hand);
-		for (const Sample &s : samples) {
-			if (footM) {
-				if (const ObservedMarker *om = findMarker(*s.frame, *footM))
-					footY.push_back(om->position.y);
+		std::vector<double> footY;
+		for (const CF &f : frames)
+			if (f.hasMarker[CF::kLFootMarker + side])
+				footY.push_back(f.marker[CF::kLFootMarker + side].y);
+		const double flatY = footY.empty() ? 0.0 : percentileOf(footY, 0.05);
+		pm.footFlatHeight[static_cast<size_t>(side)] = flatY;
+		const RoutineStep st = side == 0 ? RoutineStep::LeftLeg : RoutineStep::RightLeg;
+		Estimate leg{legPrior[side], legPriorSigma * legPrior[side], EstimateSource::Prior};
+		auto hipWorld = [&](const CF &f) { return toWorld(f.cluster[CF::kPelvisCluster], hip[side].value); };
+		bool functional = false;
+		if (hipFit[side]) {
+			const Vec3 off = set.markers[static_cast<size_t>(*footM[side])].offsetInSegment;
+			const double along = -off.y; // the leg points down the foot frame's -y
+			const double across = std::hypot(off.x, off.z);
+			const double r = hipFit[side]->radius;
+			leg = fuse(leg, {std::sqrt(std::max(0.0, r * r - across * across)) - along,
+					 std::hypot(2.0 * hipFit[side]->rms, 0.01), EstimateSource::Measured});
+			functional = true;
+		}
+		if (stood && footM[side]) {
+			// Standing still (knees straight): the hip-to-ankle distance
+			// (from a hip placed partly by the leg's prior unless the swings
+			// located it: then combined).
+			std::vector<double> d;
+			for (const CF *f : stand)
+				if (f->hasMarker[CF::kLFootMarker + side])
+					d.push_back(glm::length(ankleOf(*f, side) - hipWorld(*f)));
+			if (d.size() >= 20) {
+				leg = fuse(leg, {percentileOf(d, 0.5), 0.015, hipFit[side] ? EstimateSource::Measured : EstimateSource::Combined});
+				functional = true;
 			}
 		}
-		// Feet are flat on the floor at their lowest; only those frames say
-		// where the ankle is (a level foot), so only they measure the leg.
-		double flatY = footY.empty() ? 0.0 : percentileOf(footY, 0.05);
-		pm.footFlatHeight[side] = flatY;
-		auto measureLeg = [&]() {
-			legD.clear();
-			for (const Sample &s : samples) {
-				if (!footM)
-					break;
-				const ObservedMarker *om = findMarker(*s.frame, *footM);
-				if (om && om->position.y <= flatY + 0.01) {
-					Vec3 hip = s.pelvis.position + s.pelvis.rotation * sk.offset[thigh];
-					Vec3 ankle = om->position - levelHeading(s.pelvis.rotation) *
-									 set.markers[*footM].offsetInSegment;
-					legD.push_back(glm::length(ankle - hip));
-				}
-			}
-		};
-		std::vector<Vec3> handsInChest;
-		for (const Sample &s : samples) {
-			if (handM) {
-				if (const ObservedMarker *om = findMarker(*s.frame, *handM)) {
-					handsInChest.push_back(glm::conjugate(s.chest.rotation) *
-							       (om->position - s.chest.position));
-					armD.push_back(glm::length(handsInChest.back() -
-								   (sk.offset[clav] + sk.offset[upper])));
-				}
+		if (!functional && footM[side]) {
+			// Play only: the longest hip-to-ankle distance while the foot is
+			// flat (+1.5 % for the bent knee), never shorter than the body
+			// shape's leg for a measured stature (a knee that stays bent,
+			// running, a boxing stance, only makes it short).
+			std::vector<double> d;
+			for (const CF *f : samples)
+				if (f->hasMarker[CF::kLFootMarker + side] && f->marker[CF::kLFootMarker + side].y <= flatY + 0.01)
+					d.push_back(glm::length(ankleOf(*f, side) - hipWorld(*f)));
+			if (!d.empty()) {
+				double l = percentileOf(d, options.percentile) * options.legBentCorrection;
+				if (statureMeasured || statureFromTrunk)
+					l = std::max(l, (body.thigh + body.shin) * H * pr.legScale);
+				leg = {l, 0.04 * l, EstimateSource::Measured};
 			}
 		}
-		// A straight-arm range of motion (arm circles) locates the shoulder
-		// joint centre and measures the arm: the hand marker then stays on a
-		// sphere around the shoulder (shoulder_fit.hpp).
-		std::optional<SphereFit> shoulderFit;
-		if (handM && options.fitShoulders)
-			shoulderFit = fitShoulderCentre(handsInChest, sk.offset[clav] + sk.offset[upper]);
-		// Legs: measured directly (the spine says little about leg length).
-		// The hip joint centre the distance is measured from depends on the
-		// leg length [Ha], so measure, place the hip, and measure again.
-		// The CMU body shape places the hip for the stature (makeSkeleton),
-		// the published one from the leg length [Ha].
-		double leg0 = glm::length(sk.offset[shin]) + glm::length(sk.offset[foot]);
-		double leg = leg0;
-		for (int iter = 0; iter < (published ? 2 : 1); ++iter) {
-			measureLeg();
-			if (legD.empty())
-				break;
-			leg = percentileOf(legD, options.percentile) * options.legBentCorrection;
-			// The flat-foot distance only errs short (a knee that stays
-			// bent: running, a boxing stance, lying curled up), so a
-			// measured stature puts a floor under it: the body shape's leg
-			// for that stature (CMU subjects' leg/stature scatter 1.7 %).
-			// A performer with legs shorter than that calibrates long by the
-			// difference (a scripted performer with legScale 0.93 by about
-			// 1.5 %), which the expected-flexion IK's 4 % absorbs.
-			if (statureMeasured || statureFromTrunk)
-				leg = std::max(leg, (body.thigh + body.shin) * pr.stature * pr.legScale);
-			leg = std::clamp(leg, 0.6, 1.3);
-			if (published) {
-				Vec3 hip = hipJointCentre(leg, pr.stature);
-				sk.offset[thigh] = side == 0 ? hip : mirrorX(hip);
-			}
-		}
-		const double thighPerLeg = body.thigh / (body.thigh + body.shin);
-		sk.offset[shin] = Vec3(0.0, -thighPerLeg * leg, 0.0);
-		sk.offset[foot] = Vec3(0.0, -(1.0 - thighPerLeg) * leg, 0.0);
-		sk.tip[kPelvis] = sk.offset[thigh] * Vec3(0.0, 1.0, 1.0);
+		leg.value = std::clamp(leg.value, 0.5, 1.3);
+		sk.offset[shin] = Vec3(0.0, -thighPerLeg * leg.value, 0.0);
+		sk.offset[foot] = Vec3(0.0, -(1.0 - thighPerLeg) * leg.value, 0.0);
 		sk.tip[thigh] = sk.offset[shin];
 		sk.tip[shin] = sk.offset[foot];
-		rep.legLength[side] = leg;
+		rep.legLength[side] = leg.value;
+		// The split is anthropometry's: a prior on each bone.
+		rep.thigh[side] = {thighPerLeg * leg.value, std::hypot(thighPerLeg * leg.sigma, 0.02 * leg.value), EstimateSource::Combined};
+		rep.shin[side] = {(1.0 - thighPerLeg) * leg.value, std::hypot((1.0 - thighPerLeg) * leg.sigma, 0.02 * leg.value),
+				  EstimateSource::Combined};
+		if (leg.source == EstimateSource::Prior) {
+			rep.thigh[side].source = EstimateSource::Prior;
+			rep.shin[side].source = EstimateSource::Prior;
+		}
+		(void)st;
+	}
+	{
+		const std::vector<const CF *> squat = stepFrames(RoutineStep::Squat);
+		// The squat bends the knees; with no marker on the shins it
+		// cannot split the leg, so it is reported but does not measure.
+		const bool full = det.steps[stepIndex(RoutineStep::Squat)].range >= 0.2;
+		markStep(RoutineStep::Squat, full, false,
+			 "seen; no booth13 marker rides on the thighs or shins, so the knee is placed by anthropometry");
+	}
 
-		// Arms: the published arm length for the measured stature (not the
-		// arm-to-leg ratio: legs vary against stature more than arms do
-		// between skeletons; CMU's hip-to-ankle is ~0.59 H where Winter's is
-		// 0.49 H, which put the arms 9 cm long), unless the window shows an
-		// arm straight enough to measure it. A reach of at least
-		// straightArmReach times the prior means the elbow came within about
-		// 60 degrees of straight (2 cos 30 = 0.87 for equal halves); the
-		// longest reach then is the arm (a prior longer than the reach would
-		// bend the elbow where there is no bend).
+	// ---- Arms.
+	const double upperPerArm = body.upperArm / (body.upperArm + body.forearm);
+	for (int side = 0; side < 2; ++side) {
+		const int clav = kLClavicle + 4 * side, upper = clav + 1, fore = clav + 2, hand = clav + 3;
 		const double armPerH = options.armPerH > 0.0 ? options.armPerH : body.upperArm + body.forearm;
-		double arm = armPerH * pr.stature * pr.armScale;
-		if (shoulderFit) {
-			// The marker of a straight arm with a straight wrist sits
-			// |offset| from the wrist: along the arm by `along`, across it by
-			// `across`, so the sphere's radius is hypot(arm + along, across).
-			Vec3 dir = glm::normalize(sk.offset[hand]);
-			const Vec3 off = set.markers[*handM].offsetInSegment;
+		double arm = armPerH * H * pr.armScale;
+		Estimate armE{arm, 0.05 * arm, EstimateSource::Prior};
+		if (shoulderFit[side]) {
+			// A straight arm's marker sits along the arm by `along` and
+			// across it by `across`: the radius is hypot(arm + along, across).
+			const Vec3 dir = glm::normalize(sk.offset[hand]);
+			const Vec3 off = set.markers[static_cast<size_t>(*handM[side])].offsetInSegment;
 			const double along = glm::dot(off, dir);
 			const double across = glm::length(off - along * dir);
-			sk.offset[upper] = shoulderFit->centre - sk.offset[clav];
-			arm = std::sqrt(std::max(0.0, shoulderFit->radius * shoulderFit->radius - across * across)) - along;
-			rep.shoulderFitted[side] = true;
-			rep.shoulderFitRms[side] = shoulderFit->rms;
-		} else if (!armD.empty()) {
-			// A straight arm puts the marker beyond the wrist by the part of
-			// its offset that lies along the hand.
-			Vec3 along = glm::normalize(sk.offset[hand]);
-			double beyond = std::max(0.0, glm::dot(set.markers[*handM].offsetInSegment, along));
-			double reach = percentileOf(armD, options.percentile) - beyond;
-			const double prior = arm;
-			if (reach >= options.straightArmReach * arm)
-				arm = reach;
-			// A reach still short of the prior may be a bent elbow (a
-			// boxing guard): it shortens the arm by at most the CMU
-			// subjects' arm/stature scatter (4.5 %). So a reach of 0.87-0.955
-			// of the prior gives 0.955 of it while a shorter one keeps the
-			// prior: two regimes, not one curve (a reach under 0.87 says the
-			// elbow was bent, nothing about the arm). Measured against the
-			// single curve max(reach, 0.955 prior) on the CMU clips: that
-			// shortened the runners' never-straight arms (09_01 p95 6.96 ->
-			// 7.68 cm).
-			arm = std::max(arm, options.shortestArmOfPrior * prior);
+			const double r = shoulderFit[side]->radius;
+			arm = std::sqrt(std::max(0.0, r * r - across * across)) - along;
+			armE = {arm, std::hypot(2.0 * shoulderFit[side]->rms, 0.01), EstimateSource::Measured};
+		} else if (handM[side]) {
+			std::vector<double> reachD;
+			for (const CF *f : samples)
+				if (f->hasMarker[CF::kLHandMarker + side])
+					reachD.push_back(glm::length(inFrame(f->cluster[CF::kChestCluster], f->marker[CF::kLHandMarker + side]) -
+								     shoulder[side].value));
+			if (!reachD.empty()) {
+				// A straight arm puts the marker beyond the wrist by the
+				// part of its offset along the hand; a reach of at least
+				// straightArmReach of the prior is a near-straight arm; a
+				// shorter one says the elbow was bent, and a reach short of
+				// the prior shortens it by at most shortestArmOfPrior.
+				const Vec3 alongDir = glm::normalize(sk.offset[hand]);
+				const double beyond = std::max(0.0, glm::dot(set.markers[static_cast<size_t>(*handM[side])].offsetInSegment, alongDir));
+				const double reach = percentileOf(reachD, options.percentile) - beyond;
+				const double prior = arm;
+				if (reach >= options.straightArmReach * arm) {
+					arm = reach;
+					armE = {arm, 0.03 * arm, EstimateSource::Measured};
+				}
+				arm = std::max(arm, options.shortestArmOfPrior * prior);
+				armE.value = arm;
+			}
 		}
-		arm = std::clamp(arm, 0.35, 0.95);
+		arm = std::clamp(arm, 0.3, 0.95);
+		armE.value = arm;
 		const double sx = side == 0 ? 1.0 : -1.0;
-		const double upperPerArm = body.upperArm / (body.upperArm + body.forearm);
 		sk.offset[fore] = Vec3(sx * upperPerArm * arm, 0.0, 0.0);
 		sk.offset[hand] = Vec3(sx * (1.0 - upperPerArm) * arm, 0.0, 0.0);
 		sk.tip[upper] = sk.offset[fore];
 		sk.tip[fore] = sk.offset[hand];
 		rep.armLength[side] = arm;
+		const EstimateSource src = armE.source == EstimateSource::Prior ? EstimateSource::Prior : EstimateSource::Combined;
+		rep.upperArm[side] = {upperPerArm * arm, std::hypot(upperPerArm * armE.sigma, 0.02 * arm), src};
+		rep.forearm[side] = {(1.0 - upperPerArm) * arm, std::hypot((1.0 - upperPerArm) * armE.sigma, 0.02 * arm), src};
 	}
+
+	// ---- Known skeleton: only the end joints behind the markers are uncertain.
 	if (options.skeleton) {
 		sk = *options.skeleton;
-		// Known bones: only the end joints behind the markers are uncertain.
+		pm.markerSet = placedOnBody(set, sk);
 		pm.legLengthSigma = 0.03;
 		pm.armLengthSigma = 0.03;
 		for (int side = 0; side < 2; ++side) {
@@ -355,6 +731,30 @@ PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const 
 			rep.armLength[side] = glm::length(sk.offset[upper + 1]) + glm::length(sk.offset[upper + 2]);
 		}
 	}
+
+	// ---- Marker placement as the solver uses it.
+	for (size_t i = 0; i < pm.markerSet.clusters.size(); ++i) {
+		const Cluster &c = pm.markerSet.clusters[i];
+		rep.clusterNames.push_back(c.name);
+		PointEstimate e = point(c.originInSegment, uniformSigma(c.placementRange), EstimateSource::Prior);
+		if (static_cast<int>(i) == *pelvisCl)
+			e.sigma = pelvisOrigin.sigma, e.source = pelvisOrigin.source;
+		else if (static_cast<int>(i) == *chestCl)
+			e.sigma = chestOrigin.sigma, e.source = chestOrigin.source;
+		else if (headCl && static_cast<int>(i) == *headCl)
+			e.sigma = neckInHead.sigma, e.source = neckInHead.source;
+		rep.clusterOrigin.push_back(e);
+	}
+	for (const MarkerDef &m : pm.markerSet.markers) {
+		if (m.cluster >= 0)
+			continue;
+		rep.markerLabels.push_back(m.label);
+		rep.markerOffset.push_back(point(m.offsetInSegment, uniformSigma(m.placementRange), EstimateSource::Prior));
+	}
+	int seenSteps = 0;
+	for (const StepReport &s : rep.steps)
+		seenSteps += s.seen && s.step != RoutineStep::StandStill ? 1 : 0;
+	rep.quickStart = stood && seenSteps == 0;
 	if (report)
 		*report = rep;
 	return pm;

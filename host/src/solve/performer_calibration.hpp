@@ -1,42 +1,48 @@
-// solve/performer_calibration.hpp - estimate a performer's bone lengths from
-// a few seconds of live marker frames in any standing or moving pose (no
-// T-pose needed).
+// solve/performer_calibration.hpp - measure the player: bone lengths, joint
+// centres and where the markers are worn, from marker frames of the booth
+// calibration routine (calibration_routine.hpp), of the quick start (standing
+// still only) or of any play; the more frames, the better (a
+// PerformerCalibrator accepts more later: online refinement).
 //
-// What is measured, and how (the body shape is the prior's, by default the
-// CMU mean of model/body_shape.hpp):
-//  - spine: the chest origin in the pelvis frame and the head origin in the
-//    chest frame, averaged over the window (both come straight from the
-//    cluster poses and the marker set's nominal cluster offsets);
-//  - stature: the head origin's height above the flat feet while standing
-//    (from the head cluster pose) over the body shape's (neckAboveAnkle);
-//    if the window never shows the performer upright, the trunk's length
-//    (pelvis to chest to head origins) over the body shape's, or the prior's
-//    stature without a head cluster. Stature scales the body shape where no
-//    marker measures: the shoulder joint centres (placed from the measured
-//    head origin, the landmark nearest to them), the hip joint centres, the
-//    limb splits and the toes;
-//  - leg length (hip to ankle): the longest hip-to-ankle distance seen while
-//    the foot is flat on the floor (legs are near straight then in standing
-//    and walking), plus legBentCorrection, but never shorter than the body
-//    shape's leg for a stature measured upright or from the trunk (a knee
-//    that stays bent, running, in a boxing stance or lying curled up, only
-//    makes the distance short); with the published body shape the
-//    hip joint centre follows from the leg length (Hara et al. 2016
-//    regression), so the two are iterated;
-//  - shoulder joint centres and arm lengths, when the window shows a
-//    straight-arm range of motion (arm circles out to the sides, about
-//    30 degrees around the horizontal; doppel-fake --performer arms): a
-//    sphere fit to the straight-arm hand positions in the chest frame
-//    (solve/shoulder_fit.hpp). A walking swing (one arc) does not qualify;
-//  - otherwise arm length (shoulder to wrist): the body shape's arm/stature ratio, or
-//    the longest shoulder-to-wrist distance seen when that shows a
-//    near-straight arm (straightArmReach), at most 4.5 % below the prior
-//    (shortestArmOfPrior).
-// Nothing is fitted to the motion clips the tests use: the CMU mean body
-// shape is averaged over other subjects (data/skeletons/cmu/README.md).
-// Marker offsets are taken from the marker set as given.
+// Every estimate carries an uncertainty (one standard deviation) and its
+// source: measured, prior (anthropometry or the marker set's nominal place,
+// whose uncertainty is the stated placement range as a uniform spread), or
+// both combined by inverse-variance weighting. Everything is first found in
+// the clusters' own frames (the markers' centroid and axes), which need no
+// assumption about where a cluster sits on its segment:
+//  - the steps shown: solve/routine_segmenter.hpp labels each frame from its
+//    motion; the report lists each step seen, how much of it, and what was
+//    missed;
+//  - stature: the cap's standing height above the floor (world y = 0) less
+//    its height over the vertex (a cap worn on the head, MarkerSet
+//    aboveVertex); for other head clusters the head origin's height over the
+//    body shape's;
+//  - neck (head origin): SCoRE (solve/score.hpp) of the head cluster about
+//    the chest cluster over all frames (the head step turns it most), which
+//    places the head cluster on the head; else the cap's nominal place on
+//    the vertex for the measured stature;
+//  - lumbar pivot: SCoRE of the chest cluster about the pelvis cluster,
+//    reported (the model's spine has two joints; the chest origin is placed
+//    from the neck and the shoulders below);
+//  - shoulders: sphere fits of the hand markers in the chest cluster frame
+//    during straight-arm circles (solve/shoulder_fit.hpp); the chest
+//    origin follows from the measured neck and shoulders and the body shape;
+//  - hips: sphere fits of the foot markers in the pelvis cluster frame during
+//    the straight-leg swings (bent-leg samples rejected); standing still, the
+//    ankles under the hips; the pelvis origin follows from the hips;
+//  - leg length: the hip sphere's radius, the hip-to-ankle distance standing
+//    still, or (play only) the longest flat-foot hip-to-ankle distance;
+//    arm length: the shoulder sphere's radius or the longest straight reach;
+//  - priors: the split of each limb between its two bones and the toes from
+//    the prior's body shape: published anthropometry (prior.body =
+//    BodyModel::Published: Winter 2009, de Leva 1996) or the mean of 43 CMU
+//    subjects (the default: on the CMU test clips the published splits put
+//    the p95 0.2-0.9 cm higher); the hand and foot markers' offsets from
+//    the wrist and ankle: the marker set's nominal ones, with its placement
+//    range as their uncertainty.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +51,7 @@
 #include "model/human_model.hpp"
 #include "solve/marker_frame.hpp"
 #include "solve/pose_solver.hpp"
+#include "solve/routine_segmenter.hpp"
 
 namespace doppel::solve {
 
@@ -76,6 +83,39 @@ struct CalibrationOptions {
 	// the sides, the optional calibration move. Otherwise they come from the
 	// body shape.
 	bool fitShoulders = true;
+	// The floor is world y = 0 (DESIGN.md). When the flat feet put the
+	// ankles implausibly high or low over it (a recording in another
+	// frame), the floor is taken from the foot markers instead.
+	double floorHeight = 0.0;
+	// Frames kept by a PerformerCalibrator; beyond, every other one is
+	// dropped (the oldest first thinned), so memory stays bounded.
+	int maxFrames = 12000;
+};
+
+enum class EstimateSource { Measured, Prior, Combined };
+const char *sourceName(EstimateSource s); // "measured", "prior", "combined"
+
+struct Estimate {
+	double value = 0.0;
+	double sigma = 0.0; // one standard deviation, same unit
+	EstimateSource source = EstimateSource::Prior;
+};
+
+struct PointEstimate {
+	Vec3 value{0.0};
+	Vec3 sigma{0.0}; // per axis of the frame it is given in
+	EstimateSource source = EstimateSource::Prior;
+};
+
+// How a routine step went.
+struct StepReport {
+	RoutineStep step = RoutineStep::StandStill;
+	bool seen = false;     // frames showed its motion
+	bool complete = false; // enough of it to measure what it is for
+	bool used = false;     // its measurement entered the calibration
+	double seconds = 0.0;
+	double range = 0.0;    // StepSeen::range
+	std::string note;      // what was missing, when not complete or not used
 };
 
 struct CalibrationReport {
@@ -88,11 +128,52 @@ struct CalibrationReport {
 	double armLength[2] = {0, 0};    // upper arm + forearm, metres
 	bool shoulderFitted[2] = {false, false}; // from straight-arm motion
 	double shoulderFitRms[2] = {0, 0};       // metres
+	bool quickStart = false;         // only standing still was seen
+
+	Estimate statureEstimate;        // metres
+	Estimate upperArm[2], forearm[2], thigh[2], shin[2]; // metres, 0 = left
+	// Joint centres in the cluster frames (the markers' centroid and axes):
+	// neck in the head and chest clusters, lumbar pivot in the chest and
+	// pelvis clusters, shoulders in the chest cluster, hips in the pelvis
+	// cluster.
+	PointEstimate neckInHead, neckInChest, lumbarInChest, lumbarInPelvis;
+	PointEstimate shoulder[2], hip[2];
+	bool neckMeasured = false, lumbarMeasured = false;
+	double neckRangeDegrees = 0.0, lumbarRangeDegrees = 0.0;
+	// Marker placement: each cluster's origin and each single marker's
+	// offset in its segment frame (MarkerSet order), as the solver uses them.
+	std::vector<std::string> clusterNames, markerLabels;
+	std::vector<PointEstimate> clusterOrigin, markerOffset;
+	std::array<StepReport, kRoutineStepCount> steps{};
 	std::string summary() const;     // one line
+	std::vector<std::string> missed() const; // steps missed or partial, with notes
 };
+
+// Accepts frames at any time (the routine, then play) and calibrates on all
+// of them kept so far.
+class PerformerCalibrator {
+public:
+	explicit PerformerCalibrator(MarkerSet set, CalibrationOptions options = {});
+	void add(const MarkerFrame &frame);
+	void add(const std::vector<MarkerFrame> &frames);
+	int frames() const { return static_cast<int>(frames_.size()); }
+	// Throws std::invalid_argument as calibratePerformer.
+	PerformerModel calibrate(CalibrationReport *report = nullptr) const;
+
+private:
+	MarkerSet set_;
+	CalibrationOptions options_;
+	std::vector<CalibrationFrame> frames_;
+	int thin_ = 1, skipped_ = 0; // keep one frame in thin_
+};
+
+// One frame as the calibration sees it (raw cluster frames, single markers).
+CalibrationFrame calibrationFrame(const MarkerFrame &frame, const MarkerSet &set);
 
 // Returns the performer model; throws std::invalid_argument when fewer than
 // 10 frames show the pelvis and chest clusters (calibration impossible).
+PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, const MarkerSet &set,
+				  const CalibrationOptions &options = {}, CalibrationReport *report = nullptr);
 PerformerModel calibratePerformer(const std::vector<MarkerFrame> &frames, const MarkerSet &set,
 				  const CalibrationOptions &options = {},
 				  CalibrationReport *report = nullptr);

@@ -195,6 +195,17 @@ double outOfPlane(const std::vector<Vec3> &pts)
 
 } // namespace
 
+ShoulderFitOptions hipFitOptions()
+{
+	ShoulderFitOptions o;
+	o.straightShare = 0.97;
+	o.minSpread = 0.15;
+	o.minDepth = 0.02;
+	o.maxRms = 0.012;
+	o.maxFromPrior = 0.15;
+	return o;
+}
+
 std::optional<SphereFit> fitShoulderCentre(const std::vector<Vec3> &hands, const Vec3 &prior,
 					   const ShoulderFitOptions &o)
 {

@@ -44,6 +44,12 @@ struct ShoulderFitOptions {
 	double maxFromPrior = 0.12;  // metres: further means the fit is wrong
 };
 
+// The options for a hip: the foot marker in the pelvis frame during
+// straight-leg swings forward, back and out. Legs swing less far out than
+// arms circle (abduction 20-40 deg) and the foot marker moves with the
+// ankle (about 1 cm), so a narrower spread and a looser fit are accepted.
+ShoulderFitOptions hipFitOptions();
+
 // The shoulder joint centre (chest frame) from hand marker positions (chest
 // frame, all frames of the window) and the prior's centre; nullopt when the
 // window shows no straight-arm motion spread widely enough, or the fit is

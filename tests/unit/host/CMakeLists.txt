@@ -49,3 +49,4 @@ else()
 endif()
 set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+doppel_add_gtest(host_calibration_test SOURCES calibration_test.cpp LIBS doppel::solve LABELS host)

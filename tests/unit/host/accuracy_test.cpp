@@ -46,7 +46,9 @@ Result measure(const std::string &clipName, bool knownSkeleton)
 			so.dropout = 0.05;
 			so.seed = 12345;
 		}
-		fake::MarkerSynth synth(set, so);
+		// Markers at their nominal places on this body (the cap on the top
+		// of its head); the solver is given the marker set alone.
+		fake::MarkerSynth synth(solve::placedOnBody(set, clip.skeleton()), so);
 		std::vector<solve::MarkerFrame> frames;
 		for (int i = 0; i < clip.frameCount(); ++i)
 			frames.push_back(synth.frame(clip.pose(i), i, i * clip.frameTime()));
@@ -120,8 +122,8 @@ void check(bool knownSkeleton)
 		// which origins carry the error.
 		if (std::getenv("DOPPEL_ACCURACY_SEGMENTS")) {
 			for (int s = 0; s < model::kSegmentCount; ++s)
-				std::printf("    %-10s %6.2f %6.2f\n", std::string(model::segmentName(s)).c_str(),
-					    r.clean.segmentMedian[s] * 100, r.clean.segmentP95[s] * 100);
+				std::printf("    %-10s %6.2f %6.2f | noisy %6.2f %6.2f\n", std::string(model::segmentName(s)).c_str(),
+					    r.clean.segmentMedian[s] * 100, r.clean.segmentP95[s] * 100, r.noisy.segmentMedian[s] * 100, r.noisy.segmentP95[s] * 100);
 		}
 		// Acceptance: no noise median <= 3 cm, p95 <= 6 cm; noisy median <= 4 cm.
 		double median = knownSkeleton ? 0 : c.medianMarkers;

@@ -222,7 +222,7 @@ ScriptRun runScripted(fake::Script script, const fake::SynthOptions &so, double 
 	solve::MarkerSet ms = io::loadMarkerSet("data/markersets/booth13.json");
 	fake::ScriptOptions opt;
 	fake::ScriptedPerformer perf(script, opt);
-	fake::MarkerSynth synth(ms, so);
+	fake::MarkerSynth synth(solve::placedOnBody(ms, perf.skeleton()), so); // the cap on this head
 	solve::PerformerModel pm;
 	pm.skeleton = perf.skeleton();
 	pm.markerSet = ms;
@@ -259,7 +259,7 @@ std::vector<solve::MarkerFrame> scriptedFrames(const fake::ScriptedPerformer &pe
 		so.dropout = 0.05;
 		so.seed = seed;
 	}
-	fake::MarkerSynth synth(ms, so);
+	fake::MarkerSynth synth(solve::placedOnBody(ms, perf.skeleton()), so); // the cap on this head
 	std::vector<solve::MarkerFrame> frames;
 	for (int i = 0; i < count; ++i)
 		frames.push_back(
@@ -466,9 +466,11 @@ TEST(PerformerCalibration, ArmCirclesLocateTheShoulders)
 		const model::Skeleton &truth = perf.skeleton(), &cal = pm.skeleton;
 		for (int side = 0; side < 2; ++side) {
 			const int clav = model::kLClavicle + 4 * side, upper = clav + 1;
-			// Shoulder joint centres in the chest frame.
-			const Vec3 want = truth.offset[clav] + truth.offset[upper];
-			const Vec3 have = cal.offset[clav] + cal.offset[upper];
+			// Shoulder joint centres in the chest cluster's frame (the
+			// calibration also moves the chest origin it measures them from).
+			const int chestCl = *ms.clusterOn(model::kChest);
+			const Vec3 want = truth.offset[clav] + truth.offset[upper] - ms.clusters[chestCl].originInSegment;
+			const Vec3 have = cal.offset[clav] + cal.offset[upper] - pm.markerSet.clusters[chestCl].originInSegment;
 			const double err = glm::length(have - want);
 			const double arm = glm::length(truth.offset[upper + 1]) + glm::length(truth.offset[upper + 2]);
 			if (script == fake::Script::kArmCircles) {

@@ -33,6 +33,7 @@ doppel_add_library(physics
 
 doppel_add_library(fake
   SOURCES src/fake/marker_synth.cpp src/fake/scripted_performer.cpp src/fake/takes.cpp
+          src/fake/bodies.cpp src/fake/placement.cpp src/fake/routine_performer.cpp src/fake/routine_take.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::io doppel::solve doppel::model)
 
@@ -50,6 +51,13 @@ endforeach()
 foreach(exe doppel-fake doppel-solve doppel-eval doppel-body-shape)
   target_compile_definitions(${exe} PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endforeach()
+# doppel-eval-calibration: the performer-calibration evaluation (issue 12);
+# it runs doppel-solve as a program.
+add_executable(doppel-eval-calibration apps/doppel_eval_calibration.cpp)
+target_link_libraries(doppel-eval-calibration PRIVATE doppel::fake doppel::io doppel::solve doppel::model)
+target_compile_definitions(doppel-eval-calibration PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+doppel_warnings(doppel-eval-calibration)
+add_dependencies(doppel-eval-calibration doppel-solve)
 
 doppel_add_benchmark(bench_solve SOURCES bench/bench_solve.cpp LIBS doppel::fake doppel::io doppel::solve)
 if(TARGET bench_solve)

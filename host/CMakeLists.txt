@@ -22,7 +22,7 @@ doppel_add_library(solve
 doppel_add_library(io
   SOURCES src/io/input_error.cpp src/io/json_util.cpp src/io/bvh.cpp src/io/joint_map.cpp src/io/marker_set_file.cpp
           src/io/marker_jsonl.cpp src/io/posture_jsonl.cpp src/io/receiver.cpp src/io/udp_sender.cpp
-          src/io/body_shapes.cpp src/io/output_file.cpp
+          src/io/body_shapes.cpp src/io/output_file.cpp src/io/calibration_report_file.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::solve doppel::model doppel::common nlohmann_json::nlohmann_json)
 

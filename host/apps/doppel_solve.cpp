@@ -9,6 +9,7 @@
 
 #include "cli.hpp"
 #include "io/bvh.hpp"
+#include "io/calibration_report_file.hpp"
 #include "io/input_error.hpp"
 #include "io/joint_map.hpp"
 #include "io/output_file.hpp"
@@ -49,6 +50,13 @@ const char *kHelp =
 	"                       straight-arm circles of changing size locate the shoulders\n"
 	"                       and measure the arms (doppel-fake --performer arms)\n"
 	"  --height M           prior stature in metres where nothing is measured (default 1.70)\n"
+	"  --refine-seconds S   refine the calibration every S seconds on every frame seen\n"
+	"                       so far (online, during play; default 0 = calibrate once)\n"
+	"  --calibration-report FILE  write the measured player as JSON: stature, bone\n"
+	"                       lengths, joint centres, marker offsets, each with its\n"
+	"                       uncertainty and source (measured, prior, combined), and\n"
+	"                       the routine steps seen, used and missed (the last\n"
+	"                       calibration of the run)\n"
 	"  --bvh-out FILE       also write the solved motion as BVH (opens in Blender)\n"
 	"  --skeleton-bvh FILE  take the bone lengths from this BVH's skeleton (e.g. the\n"
 	"                       performer's calibration capture) instead of estimating them\n"
@@ -135,7 +143,8 @@ void receiveFrames(const cli::Args &args, const solve::MarkerSet &set, double id
 int main(int argc, char **argv)
 {
 	cli::Args args(argc, argv, {"--markerset", "--in", "--out", "--calib-seconds", "--height", "--bvh-out",
-			"--skeleton-bvh", "--jointmap", "--scale", "--listen", "--allow", "--idle-ms"},
+			"--skeleton-bvh", "--jointmap", "--scale", "--listen", "--allow", "--idle-ms",
+			"--refine-seconds", "--calibration-report"},
 		       {"--quiet"});
 	if (args.help()) {
 		std::fputs(kHelp, stdout);
@@ -145,6 +154,7 @@ int main(int argc, char **argv)
 	double height = args.num("--height", 1.70, 1.0, 2.3);
 	double scale = args.num("--scale", 0.0, 1e-6, 1e3);
 	double idleMs = args.num("--idle-ms", 1000.0, 10.0, 3.6e6);
+	double refineSeconds = args.num("--refine-seconds", 0.0, 0.0, 3600.0);
 	if (!args.error().empty()) {
 		std::fprintf(stderr, "doppel-solve: %s\n", args.error().c_str());
 		return 2;
@@ -155,6 +165,7 @@ int main(int argc, char **argv)
 		std::string inPath = args.str("--in", "-");
 		solve::SequenceOptions so;
 		so.calibrationSeconds = calibSeconds;
+		so.refineSeconds = refineSeconds;
 		so.calibration.prior.stature = height;
 		if (args.has("--skeleton-bvh")) {
 			io::JointMap map =
@@ -166,11 +177,21 @@ int main(int argc, char **argv)
 		}
 		std::string outPath = args.str("--out", "-");
 		std::string bvhPath = args.str("--bvh-out", "");
-		for (const std::string &o : {outPath, bvhPath})
+		std::string reportPath = args.str("--calibration-report", "");
+		if (args.has("--calibration-report") && reportPath.empty())
+			throw io::InputError("--calibration-report: expected a file name");
+		for (const std::string &o : {outPath, bvhPath, reportPath})
 			if (!args.has("--listen") && io::sameFile(inPath, o))
 				throw io::InputError(o + ": the output would overwrite the input --in " + inPath);
 		if (!bvhPath.empty() && (bvhPath == outPath || io::sameFile(outPath, bvhPath)))
 			throw io::InputError(bvhPath + ": --bvh-out and --out name the same file");
+		if (!reportPath.empty() && (reportPath == outPath || reportPath == bvhPath || io::sameFile(outPath, reportPath) ||
+					    io::sameFile(bvhPath, reportPath)))
+			throw io::InputError(reportPath + ": --calibration-report names the same file as --out or --bvh-out");
+		// Created (and checked writable) before the solve; committed at the end.
+		std::unique_ptr<io::OutputFile> reportFile;
+		if (!reportPath.empty())
+			reportFile = std::make_unique<io::OutputFile>(reportPath);
 		// Written atomically: a failed run leaves an existing output as it was.
 		io::OutputFile outFile(outPath);
 		std::ostream *out = &outFile.stream();
@@ -189,9 +210,10 @@ int main(int argc, char **argv)
 		};
 		solve::CalibrationReport rep;
 		solve::PerformerModel pm;
-		auto calibrate = [&](const std::vector<solve::MarkerFrame> &window, const std::string &where) {
+		solve::PerformerCalibrator calibrator(set, so.calibration);
+		auto calibrate = [&](const std::string &where) {
 			try {
-				pm = solve::calibratePerformer(window, set, so.calibration, &rep);
+				pm = calibrator.calibrate(&rep);
 			} catch (const std::invalid_argument &e) {
 				throw io::InputError(where + ": " + e.what());
 			}
@@ -205,17 +227,27 @@ int main(int argc, char **argv)
 			std::vector<solve::MarkerFrame> window;
 			std::unique_ptr<solve::PoseSolver> solver;
 			std::vector<double> solveMs;
+			double nextRefine = 0.0;
 			receiveFrames(args, set, idleMs, [&](const solve::MarkerFrame &f, int64_t arrivalNs) {
+				calibrator.add(f);
 				if (!solver) {
 					window.push_back(f);
 					if (f.t - window.front().t < calibSeconds)
 						return;
-					calibrate(window, inPath);
+					calibrate(inPath);
 					solver = std::make_unique<solve::PoseSolver>(pm, so.solver);
 					for (const auto &w : window)
 						write(w, solver->solve(w));
+					window.clear();
 					out->flush();
+					nextRefine = f.t + refineSeconds;
 					return;
+				}
+				if (refineSeconds > 0.0 && f.t >= nextRefine) {
+					// Online refinement: everything seen so far.
+					calibrate(inPath);
+					solver->setPerformer(pm);
+					nextRefine = f.t + refineSeconds;
 				}
 				write(f, solver->solve(f));
 				out->flush();
@@ -224,7 +256,7 @@ int main(int argc, char **argv)
 			if (!solver) { // the stream ended inside the calibration window
 				if (window.empty())
 					throw io::InputError(inPath + ": no marker frames received");
-				calibrate(window, inPath);
+				calibrate(inPath);
 				solve::PoseSolver s2(pm, so.solver);
 				for (const auto &w : window)
 					write(w, s2.solve(w));
@@ -255,6 +287,10 @@ int main(int argc, char **argv)
 				std::fprintf(stderr, "doppel-solve: %s\n", rep.summary().c_str());
 			for (size_t i = 0; i < frames.size(); ++i)
 				write(frames[i], results[i]);
+		}
+		if (reportFile) {
+			reportFile->stream() << io::calibrationReportJson(rep);
+			reportFile->commit();
 		}
 		if (!bvhPath.empty()) {
 			io::OutputFile b(bvhPath);

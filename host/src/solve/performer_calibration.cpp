@@ -18,6 +18,12 @@ using CF = CalibrationFrame;
 
 namespace {
 
+// The crown of the head as a sphere (metres per metre of stature): a cap
+// worn off the vertex sits lower and tilts with the scalp. About 9.5 cm for
+// 1.73 m (head breadth 0.087 H and length 0.11 H, Winter 2009 / de Leva
+// 1996 proportions, rounded to the crown's curvature).
+constexpr double kCrownRadiusPerH = 0.055;
+
 const ObservedMarker *findMarker(const MarkerFrame &f, int marker)
 {
 	for (const ObservedMarker &m : f.markers)
@@ -300,13 +306,26 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 			const double p = stood ? 0.5 : 0.9;
 			if (headC->aboveVertex >= 0.0) {
 				// The cap over the vertex: stature = its height above the
-				// floor less its clearance. The floor is y = 0 unless the
-				// flat feet say otherwise (ankle height 0.031-0.039 H).
+				// floor less its clearance. A cap worn off the vertex sits
+				// lower on the round crown (a sphere of kCrownRadiusPerH H)
+				// and tilts with it: at a tilt a from vertical its centroid
+				// is (r + lift) cos a - r above the vertex.
+				std::vector<double> hs;
+				for (const CF *f : use) {
+					if (!f->hasCluster[CF::kHeadCluster])
+						continue;
+					const RigidPose &c = f->cluster[CF::kHeadCluster];
+					const double cosA = std::clamp((c.rotation * Vec3(0, 1, 0)).y, 0.5, 1.0);
+					hs.push_back((c.position.y - floor - headC->aboveVertex * cosA) /
+						     (1.0 + kCrownRadiusPerH * (cosA - 1.0)));
+				}
+				double h = percentileOf(hs, p);
 				const double cap = percentileOf(capY, p);
-				double h = cap - floor - headC->aboveVertex;
-				const double ankle = flatMean - footOffsetY - floor;
-				if (!(ankle > 0.02 * h && ankle < 0.08 * h)) {
-					// The floor from the feet: ankle = ankleHeightPerH H.
+				if (!(flatMean > floor - 0.01 && flatMean < floor + 0.15)) {
+					// The feet are not on a floor at floorHeight (a recording
+					// in another frame): the floor from the flat feet, their
+					// markers at the ankle's height (ankleHeightPerH H) plus
+					// their nominal offset.
 					h = (cap - headC->aboveVertex - flatMean + footOffsetY) / (1.0 - ankleHeightPerH);
 					floor = flatMean - footOffsetY - ankleHeightPerH * h;
 				}
@@ -383,15 +402,46 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 		if (headC->aboveVertex >= 0.0)
 			sig.y = std::hypot(sig.y, 0.1 * sk.tip[kHead].y / std::sqrt(3.0));
 		neckInHead = point(-headNominal, sig, EstimateSource::Prior);
+		// Standing upright, the neck is below the vertex, which is below the
+		// cap's centroid by (r + lift) along the cap's tilted axis less r
+		// straight up (the round crown): a prior that needs neither the cap's
+		// place nor its turn on the head, only a level head.
+		if (stood && headC->aboveVertex >= 0.0) {
+			const double r = kCrownRadiusPerH * H;
+			Vec3 inHead(0.0), inChest(0.0);
+			int n = 0;
+			for (const CF *f : stand) {
+				if (!f->hasCluster[CF::kHeadCluster] || !f->hasCluster[CF::kChestCluster])
+					continue;
+				const RigidPose &c = f->cluster[CF::kHeadCluster];
+				const Vec3 up(0, 1, 0);
+				const Vec3 neck = c.position - (r + headC->aboveVertex) * (c.rotation * up) + (r - sk.tip[kHead].y) * up;
+				inHead += inFrame(c, neck);
+				inChest += inFrame(f->cluster[CF::kChestCluster], neck);
+				++n;
+			}
+			if (n >= 20) {
+				const Vec3 sg(0.015, std::hypot(0.1 * sk.tip[kHead].y / std::sqrt(3.0), 0.01), 0.02);
+				neckInHead = point(inHead / static_cast<double>(n), sg, EstimateSource::Combined);
+				neckInChest = point(inChest / static_cast<double>(n), sg, EstimateSource::Combined);
+			}
+		}
+		// The head step's frames with the standing ones (the rest pose), when
+		// the step was seen; else every frame (play turns the head too).
 		std::vector<RigidPose> a, b;
-		for (const CF *f : samples)
-			if (f->hasCluster[CF::kHeadCluster]) {
+		const std::vector<const CF *> moves = stepFrames(RoutineStep::Head);
+		for (const CF *f : samples) {
+			const int li = det.label[static_cast<size_t>(f - frames.data())];
+			const bool use = moves.size() < 50 || li == stepIndex(RoutineStep::Head) ||
+					 li == stepIndex(RoutineStep::StandStill);
+			if (use && f->hasCluster[CF::kHeadCluster]) {
 				a.push_back(f->cluster[CF::kChestCluster]);
 				b.push_back(f->cluster[CF::kHeadCluster]);
 			}
+		}
 		// The head's nominal place carried into the chest frame (the
 		// measured relative pose): as good a neck as the cap's placement.
-		if (!a.empty()) {
+		if (!a.empty() && neckInChest.source == EstimateSource::Prior) {
 			Vec3 m(0.0);
 			for (size_t i = 0; i < a.size(); ++i)
 				m += inFrame(a[i], toWorld(b[i], neckInHead.value));
@@ -425,7 +475,11 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 	// ---- Lumbar pivot: SCoRE of the chest cluster about the pelvis cluster.
 	{
 		std::vector<RigidPose> a, b;
+		const bool moved = det.steps[stepIndex(RoutineStep::Trunk)].frames >= 50;
 		for (const CF *f : samples) {
+			const int li = det.label[static_cast<size_t>(f - frames.data())];
+			if (moved && li != stepIndex(RoutineStep::Trunk) && li != stepIndex(RoutineStep::StandStill))
+				continue;
 			a.push_back(f->cluster[CF::kPelvisCluster]);
 			b.push_back(f->cluster[CF::kChestCluster]);
 		}
@@ -459,10 +513,17 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 				       EstimateSource::Prior);
 		if (!handM[side] || !options.fitShoulders)
 			continue;
+		// The arms step's frames when it was seen, else every frame (a
+		// straight-arm move during play).
 		std::vector<Vec3> hands;
-		for (const CF *f : samples)
+		const bool circled = det.steps[stepIndex(RoutineStep::Arms)].frames >= 50;
+		for (const CF *f : samples) {
+			const int li = det.label[static_cast<size_t>(f - frames.data())];
+			if (circled && li != stepIndex(RoutineStep::Arms))
+				continue;
 			if (f->hasMarker[CF::kLHandMarker + side])
 				hands.push_back(inFrame(f->cluster[CF::kChestCluster], f->marker[CF::kLHandMarker + side]));
+		}
 		shoulderFit[side] = fitShoulderCentre(hands, shoulder[side].value);
 		if (shoulderFit[side]) {
 			const double s = std::hypot(2.0 * shoulderFit[side]->rms, 0.004);
@@ -544,15 +605,30 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 	std::optional<SphereFit> hipFit[2];
 	for (int side = 0; side < 2; ++side) {
 		const RoutineStep st = side == 0 ? RoutineStep::LeftLeg : RoutineStep::RightLeg;
+		// The ankle behind the foot marker, the foot taken as level and
+		// heading with the pelvis (as standing): a swinging foot held level
+		// turns the marker about the ankle, not with the leg, which would
+		// put the sphere through the marker off the hip.
 		std::vector<Vec3> feet;
 		if (footM[side])
 			for (const CF *f : stepFrames(st))
 				if (f->hasCluster[CF::kPelvisCluster] && f->hasMarker[CF::kLFootMarker + side])
-					feet.push_back(inFrame(f->cluster[CF::kPelvisCluster], f->marker[CF::kLFootMarker + side]));
+					feet.push_back(inFrame(f->cluster[CF::kPelvisCluster], ankleOf(*f, side)));
 		hipFit[side] = fitShoulderCentre(feet, hip[side].value, hipFitOptions());
 		if (hipFit[side]) {
-			const double s = std::hypot(2.0 * hipFit[side]->rms, 0.005);
-			hip[side] = fuse(hip[side], point(hipFit[side]->centre, s, EstimateSource::Measured));
+			// Leg swings cover a narrow cap of the sphere (20-35 deg about
+			// straight down), which pins the centre across the leg far
+			// better than along it: the fit's own per-axis sigma, doubled
+			// (the foot marker also turns with the ankle), at least 5 mm. A
+			// fit further than 3 sigma (both combined) from what standing
+			// and the belt say is a leg that did not swing straight: dropped.
+			const Vec3 fs = glm::max(2.0 * hipFit[side]->centreSigma, Vec3(0.005));
+			const Vec3 d = glm::abs(hipFit[side]->centre - hip[side].value);
+			const Vec3 lim = 3.0 * glm::sqrt(fs * fs + hip[side].sigma * hip[side].sigma);
+			if (d.x <= lim.x && d.y <= lim.y && d.z <= lim.z)
+				hip[side] = fuse(hip[side], point(hipFit[side]->centre, fs, EstimateSource::Measured));
+			else
+				hipFit[side].reset();
 		}
 		const bool full = det.steps[stepIndex(st)].range >= 20.0;
 		markStep(st, full && hipFit[side].has_value(), hipFit[side].has_value(),
@@ -603,12 +679,8 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 		auto hipWorld = [&](const CF &f) { return toWorld(f.cluster[CF::kPelvisCluster], hip[side].value); };
 		bool functional = false;
 		if (hipFit[side]) {
-			const Vec3 off = set.markers[static_cast<size_t>(*footM[side])].offsetInSegment;
-			const double along = -off.y; // the leg points down the foot frame's -y
-			const double across = std::hypot(off.x, off.z);
-			const double r = hipFit[side]->radius;
-			leg = fuse(leg, {std::sqrt(std::max(0.0, r * r - across * across)) - along,
-					 std::hypot(2.0 * hipFit[side]->rms, 0.01), EstimateSource::Measured});
+			// The sphere runs through the ankles: its radius is the leg.
+			leg = fuse(leg, {hipFit[side]->radius, std::max(0.01, 2.0 * hipFit[side]->radiusSigma), EstimateSource::Measured});
 			functional = true;
 		}
 		if (stood && footM[side]) {

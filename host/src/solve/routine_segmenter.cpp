@@ -73,6 +73,7 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 
 	// Speeds: the fastest tracked point, by differences over +-speedWindow.
 	std::vector<double> speed(n, 0.0), trunkRate(n, 0.0), headRate(n, 0.0);
+	std::vector<std::array<double, 2>> footSpeed(n, {0.0, 0.0});
 	std::vector<Quat> trunkRel(n), headRel(n);
 	std::vector<bool> hasTrunk(n, false), hasHead(n, false);
 	for (size_t i = 0; i < n; ++i) {
@@ -103,8 +104,12 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 			if (a.hasCluster[c] && b.hasCluster[c])
 				v = std::max(v, glm::length(b.cluster[c].position - a.cluster[c].position) / dt);
 		for (int m = 0; m < 4; ++m)
-			if (a.hasMarker[m] && b.hasMarker[m])
-				v = std::max(v, glm::length(b.marker[m] - a.marker[m]) / dt);
+			if (a.hasMarker[m] && b.hasMarker[m]) {
+				const double vm = glm::length(b.marker[m] - a.marker[m]) / dt;
+				v = std::max(v, vm);
+				if (m >= CF::kLFootMarker)
+					footSpeed[i][static_cast<size_t>(m - CF::kLFootMarker)] = vm;
+			}
 		speed[i] = v;
 		if (hasTrunk[lo] && hasTrunk[hi])
 			trunkRate[i] = angleDegrees(trunkRel[lo], trunkRel[hi]) / dt;
@@ -112,6 +117,15 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 			headRate[i] = angleDegrees(headRel[lo], headRel[hi]) / dt;
 	}
 
+	// A leg swings: its foot raised or moving while the other stands flat
+	// and still (a straight leg's foot skims the floor at the bottom of a
+	// swing).
+	auto swinging = [&](size_t i, int side) {
+		const int other = 1 - side;
+		const bool moving = footUp(fr[i], side) || footSpeed[i][static_cast<size_t>(side)] >= o.swingSpeed;
+		return moving && fr[i].hasMarker[CF::kLFootMarker + other] && footFlat(fr[i], other) &&
+		       footSpeed[i][static_cast<size_t>(other)] < o.stillSpeed;
+	};
 	// Rest: still frames with both feet flat; all frames when none.
 	std::vector<size_t> still;
 	for (size_t i = 0; i < n; ++i)
@@ -141,7 +155,7 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 	const double frameStep = steps.empty() ? 0.0 : percentileOf(steps, 0.5);
 
 	// Per-step range trackers.
-	double standSeconds = 0.0, headRange = 0.0, trunkRange = 0.0, squatDrop = 0.0;
+	double headRange = 0.0, trunkRange = 0.0, squatDrop = 0.0;
 	double armElev[2][2] = {{1e9, -1e9}, {1e9, -1e9}}; // min, max elevation (deg)
 	double legSwing[2] = {0.0, 0.0};
 
@@ -168,8 +182,8 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 		if (pelvis && flat && drop >= o.squatDrop) {
 			label = static_cast<int>(RoutineStep::Squat);
 			squatDrop = std::max(squatDrop, drop);
-		} else if (pelvis && (footUp(f, 0) != footUp(f, 1)) && (footUp(f, 0) ? footFlat(f, 1) : footFlat(f, 0))) {
-			const int side = footUp(f, 0) ? 0 : 1;
+		} else if (pelvis && (swinging(i, 0) != swinging(i, 1))) {
+			const int side = swinging(i, 0) ? 0 : 1;
 			label = static_cast<int>(side == 0 ? RoutineStep::LeftLeg : RoutineStep::RightLeg);
 			// Swing about the hip, approximately: the foot's distance from
 			// its flat place over the pelvis cluster's standing height.
@@ -201,19 +215,39 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 			headRange = std::max(headRange, headTurn);
 		} else if (flat && speed[i] < o.stillSpeed && trunkTurn < o.restDegrees && headTurn < o.turnDegrees) {
 			label = static_cast<int>(RoutineStep::StandStill);
-			standSeconds += frameStep;
 		}
 		d.label[i] = label;
+	}
+	// Majority over +-smoothWindow (a sliding histogram).
+	{
+		std::vector<int> smooth(n, -1);
+		std::array<int, kRoutineStepCount + 1> count{};
+		size_t a = 0, b = 0; // window [a, b)
+		for (size_t i = 0; i < n; ++i) {
+			while (b < n && fr[b].t - fr[i].t <= o.smoothWindow)
+				++count[static_cast<size_t>(d.label[b++] + 1)];
+			while (a < i && fr[i].t - fr[a].t > o.smoothWindow)
+				--count[static_cast<size_t>(d.label[a++] + 1)];
+			int best = d.label[i] + 1;
+			for (int k = 0; k <= kRoutineStepCount; ++k)
+				if (count[static_cast<size_t>(k)] > count[static_cast<size_t>(best)])
+					best = k;
+			smooth[i] = best - 1;
+		}
+		d.label.swap(smooth);
+	}
+	for (size_t i = 0; i < n; ++i) {
+		const int label = d.label[i];
 		if (label >= 0) {
 			StepSeen &s = d.steps[label];
 			if (s.frames == 0)
-				s.first = f.t;
-			s.last = f.t;
+				s.first = fr[i].t;
+			s.last = fr[i].t;
 			++s.frames;
 			s.seconds += frameStep;
 		}
 	}
-	d.steps[static_cast<int>(RoutineStep::StandStill)].range = standSeconds;
+	d.steps[static_cast<int>(RoutineStep::StandStill)].range = d.steps[static_cast<int>(RoutineStep::StandStill)].seconds;
 	d.steps[static_cast<int>(RoutineStep::Head)].range = headRange;
 	d.steps[static_cast<int>(RoutineStep::Trunk)].range = trunkRange;
 	double arms = 0.0;

@@ -7,7 +7,8 @@
 // Per frame, from the cluster poses and the four single markers:
 //  - squat:  both feet flat, the pelvis at least squatDrop below its standing
 //            height;
-//  - legs:   one foot at least footUp above its flat height, the other flat;
+//  - legs:   one foot at least footUp above its flat height or moving at
+//            swingSpeed, the other flat and still;
 //  - arms:   both feet flat, a hand at least armReach from the chest cluster
 //            and no lower than armBelowChest under it (arms out to the sides);
 //  - trunk:  feet flat, the chest turned at least turnDegrees from its rest
@@ -16,7 +17,9 @@
 //            same way in the chest frame;
 //  - stand:  feet flat, trunk and head at rest, every point slower than
 //            stillSpeed;
-// checked in that order. Rest orientations and the standing pelvis height are
+// checked in that order, then each frame takes the label most frames
+// within smoothWindow have (marker noise makes single frames flicker
+// between standing and a slow turn). Rest orientations and the standing pelvis height are
 // taken from the still frames (all frames when none are still).
 #pragma once
 
@@ -45,14 +48,16 @@ struct CalibrationFrame {
 struct RoutineOptions {
 	double stillSpeed = 0.08;    // m/s
 	double footUp = 0.06;        // m above the flat height
+	double swingSpeed = 0.3;     // m/s: a swinging foot
 	double footFlat = 0.03;      // m: within this of the flat height = flat
 	double squatDrop = 0.12;     // m
 	double armReach = 0.45;      // m from the chest cluster origin
 	double armBelowChest = 0.35; // m
 	double turnDegrees = 8.0;
-	double turnSpeed = 25.0;     // deg/s
+	double turnSpeed = 30.0;     // deg/s
 	double restDegrees = 6.0;    // trunk "at rest" for the head step
-	double speedWindow = 0.05;   // s either side for the speeds
+	double speedWindow = 0.1;    // s either side for the speeds
+	double smoothWindow = 0.15;  // s either side: each label the majority's
 };
 
 struct StepSeen {

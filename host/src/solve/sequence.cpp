@@ -6,11 +6,13 @@ std::vector<SolveResult> solveSequence(const std::vector<MarkerFrame> &frames, c
 				       const SequenceOptions &options, CalibrationReport *report,
 				       PerformerModel *performer)
 {
-	std::vector<MarkerFrame> window;
-	for (const MarkerFrame &f : frames)
-		if (!frames.empty() && f.t - frames.front().t <= options.calibrationSeconds)
-			window.push_back(f);
-	PerformerModel pm = calibratePerformer(window, set, options.calibration, report);
+	// The calibrator keeps every frame seen (bounded), so refining adds only
+	// the new ones.
+	PerformerCalibrator calibrator(set, options.calibration);
+	size_t fed = 0;
+	for (; fed < frames.size() && frames[fed].t - frames.front().t <= options.calibrationSeconds; ++fed)
+		calibrator.add(frames[fed]);
+	PerformerModel pm = calibrator.calibrate(report);
 	PoseSolver solver(pm, options.solver);
 	std::vector<SolveResult> out;
 	out.reserve(frames.size());
@@ -21,10 +23,12 @@ std::vector<SolveResult> solveSequence(const std::vector<MarkerFrame> &frames, c
 	for (size_t i = 0; i < frames.size(); ++i) {
 		const MarkerFrame &f = frames[i];
 		if (options.refineSeconds > 0.0 && f.t >= nextRefine) {
-			std::vector<MarkerFrame> seen(frames.begin(), frames.begin() + static_cast<long>(i));
-			pm = calibratePerformer(seen, set, options.calibration, report);
+			for (; fed < i; ++fed)
+				calibrator.add(frames[fed]);
+			pm = calibrator.calibrate(report);
 			solver.setPerformer(pm);
-			nextRefine += options.refineSeconds;
+			while (nextRefine <= f.t)
+				nextRefine += options.refineSeconds;
 		}
 		out.push_back(solver.solve(f));
 	}

@@ -113,6 +113,34 @@ std::optional<SphereFit> fitSphere(const std::vector<Vec3> &pts)
 	f.radius = r;
 	f.rms = rmsOf(pts, f.centre, r);
 	f.points = static_cast<int>(pts.size());
+	// Covariance: rms^2 (J^T J)^-1, by solving for each unit vector.
+	{
+		double N[4][4] = {};
+		for (const Vec3 &p0 : pts) {
+			const Vec3 d = p0 - f.centre;
+			const double len = glm::length(d);
+			if (len < 1e-12)
+				continue;
+			const Vec3 u = d / len;
+			const double J[4] = {-u.x, -u.y, -u.z, -1.0};
+			for (int i = 0; i < 4; ++i)
+				for (int j = 0; j < 4; ++j)
+					N[i][j] += J[i] * J[j];
+		}
+		const double dof = std::max(1.0, static_cast<double>(pts.size()) - 4.0);
+		const double var = f.rms * f.rms * static_cast<double>(pts.size()) / dof;
+		double sig[4];
+		for (int k = 0; k < 4; ++k) {
+			double A[4][4], e[4] = {0, 0, 0, 0}, x[4];
+			for (int i = 0; i < 4; ++i)
+				for (int j = 0; j < 4; ++j)
+					A[i][j] = N[i][j];
+			e[k] = 1.0;
+			sig[k] = solve4(A, e, x) ? std::sqrt(std::max(0.0, var * x[k])) : 1e9;
+		}
+		f.centreSigma = Vec3(sig[0], sig[1], sig[2]);
+		f.radiusSigma = sig[3];
+	}
 	return f;
 }
 
@@ -199,8 +227,8 @@ ShoulderFitOptions hipFitOptions()
 {
 	ShoulderFitOptions o;
 	o.straightShare = 0.97;
-	o.minSpread = 0.15;
-	o.minDepth = 0.02;
+	o.minSpread = 0.06;
+	o.minDepth = 0.01;
 	o.maxRms = 0.012;
 	o.maxFromPrior = 0.15;
 	return o;

@@ -17,6 +17,12 @@ struct SphereFit {
 	double radius = 0.0;
 	double rms = 0.0; // metres, radial residuals of the points used
 	int points = 0;   // points used
+	// Standard deviation (metres) of the centre per axis: the residuals'
+	// variance times the inverse normal matrix of the geometric fit (radius
+	// and centre together: on a narrow cap the centre is poorly pinned
+	// along the cap's axis, traded against the radius).
+	model::Vec3 centreSigma{0.0};
+	double radiusSigma = 0.0;
 };
 
 // Least-squares sphere through the points (algebraic fit, then Gauss-Newton
@@ -46,8 +52,10 @@ struct ShoulderFitOptions {
 
 // The options for a hip: the foot marker in the pelvis frame during
 // straight-leg swings forward, back and out. Legs swing less far out than
-// arms circle (abduction 20-40 deg) and the foot marker moves with the
-// ankle (about 1 cm), so a narrower spread and a looser fit are accepted.
+// arms circle (abduction 20-40 deg, and the straightest samples are the
+// forward-back ones: narrow spread about 0.07-0.1 rad on the routine
+// performer) and the foot marker moves with the ankle (about 1 cm), so a
+// narrower spread and a looser fit are accepted.
 ShoulderFitOptions hipFitOptions();
 
 // The shoulder joint centre (chest frame) from hand marker positions (chest

@@ -5,7 +5,10 @@
 // timing starts.
 #include <benchmark/benchmark.h>
 
+#include "fake/bodies.hpp"
 #include "fake/marker_synth.hpp"
+#include "fake/placement.hpp"
+#include "fake/routine_take.hpp"
 #include "io/joint_map.hpp"
 #include "io/marker_set_file.hpp"
 #include "solve/performer_calibration.hpp"
@@ -75,9 +78,63 @@ void BM_Calibrate2s(benchmark::State &state)
 	}
 }
 
+// The whole booth routine (issue 12: budget 50 ms): a synthetic body doing
+// the full routine (about 25 s at 100 Hz) with drawn marker placements and
+// 1 mm noise; the calibration from the frames (segmenting the steps, SCoRE,
+// sphere fits, fusion), and the quick start (the standing step alone).
+struct RoutineFixture {
+	solve::MarkerSet set;
+	std::vector<solve::MarkerFrame> full, quick;
+};
+
+const RoutineFixture &routineFixture()
+{
+	static RoutineFixture f = [] {
+		RoutineFixture r;
+		r.set = io::loadMarkerSet(DOPPEL_DATA_DIR "/markersets/booth13.json");
+		const fake::Body body = fake::syntheticBody(7);
+		const solve::MarkerSet worn = fake::wornMarkerSet(r.set, fake::drawPlacement(body.skeleton, r.set, 7));
+		for (int quick = 0; quick < 2; ++quick) {
+			fake::RoutineTake take(body.skeleton, fake::parseRoutineVariant(quick ? "quick" : "full"), 7, nullptr, 100.0);
+			fake::SynthOptions so;
+			so.noiseMm = 1.0;
+			so.seed = 7;
+			fake::MarkerSynth synth(worn, so);
+			auto &out = quick ? r.quick : r.full;
+			for (int i = 0; i < take.frameCount(); ++i)
+				out.push_back(synth.frame(model::forwardKinematics(take.skeleton(), take.posture(i)), i,
+							  i * take.frameTime()));
+		}
+		return r;
+	}();
+	return f;
+}
+
+void BM_CalibrateRoutine(benchmark::State &state)
+{
+	const RoutineFixture &f = routineFixture();
+	for (auto _ : state) {
+		solve::PerformerModel pm = solve::calibratePerformer(f.full, f.set);
+		benchmark::DoNotOptimize(pm);
+	}
+	state.counters["frames"] = static_cast<double>(f.full.size());
+}
+
+void BM_CalibrateQuickStart(benchmark::State &state)
+{
+	const RoutineFixture &f = routineFixture();
+	for (auto _ : state) {
+		solve::PerformerModel pm = solve::calibratePerformer(f.quick, f.set);
+		benchmark::DoNotOptimize(pm);
+	}
+	state.counters["frames"] = static_cast<double>(f.quick.size());
+}
+
 } // namespace
 
 BENCHMARK(BM_PoseSolveClean);
 BENCHMARK(BM_PoseSolveNoisyDropouts);
 BENCHMARK(BM_Calibrate2s)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CalibrateRoutine)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CalibrateQuickStart)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

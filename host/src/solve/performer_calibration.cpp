@@ -225,7 +225,9 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 	rep.framesUsed = static_cast<int>(samples.size());
 	for (int s = 0; s < kRoutineStepCount; ++s) {
 		rep.steps[s].step = static_cast<RoutineStep>(s);
-		rep.steps[s].seen = det.steps[s].frames > 0;
+		// Seen: at least half a second of its motion (a few frames of play
+		// between steps can look like any of them).
+		rep.steps[s].seen = det.steps[s].seconds >= 0.5;
 		rep.steps[s].seconds = det.steps[s].seconds;
 		rep.steps[s].range = det.steps[s].range;
 	}
@@ -239,6 +241,7 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 		StepReport &r = rep.steps[stepIndex(s)];
 		r.complete = complete;
 		r.used = used;
+		r.seen = r.seen || used; // brief but measured
 		if (!r.seen)
 			r.note = "not seen";
 		else if (!used || !complete)
@@ -426,14 +429,13 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 				neckInChest = point(inChest / static_cast<double>(n), sg, EstimateSource::Combined);
 			}
 		}
-		// The head step's frames with the standing ones (the rest pose), when
-		// the step was seen; else every frame (play turns the head too).
+		// The head step's frames when the step was seen; else every frame
+		// (play turns the head too).
 		std::vector<RigidPose> a, b;
 		const std::vector<const CF *> moves = stepFrames(RoutineStep::Head);
 		for (const CF *f : samples) {
 			const int li = det.label[static_cast<size_t>(f - frames.data())];
-			const bool use = moves.size() < 50 || li == stepIndex(RoutineStep::Head) ||
-					 li == stepIndex(RoutineStep::StandStill);
+			const bool use = moves.size() < 50 || li == stepIndex(RoutineStep::Head);
 			if (use && f->hasCluster[CF::kHeadCluster]) {
 				a.push_back(f->cluster[CF::kChestCluster]);
 				b.push_back(f->cluster[CF::kHeadCluster]);
@@ -510,7 +512,7 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 	for (int side = 0; side < 2; ++side) {
 		const int upper = kLUpperArm + 4 * side;
 		shoulder[side] = point(neckInChest.value + sk.offset[upper], hypot3(neckInChest.sigma, 0.02),
-				       EstimateSource::Prior);
+				       neckInChest.source == EstimateSource::Prior ? EstimateSource::Prior : EstimateSource::Combined);
 		if (!handM[side] || !options.fitShoulders)
 			continue;
 		// The arms step's frames when it was seen, else every frame (a
@@ -678,11 +680,7 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 		Estimate leg{legPrior[side], legPriorSigma * legPrior[side], EstimateSource::Prior};
 		auto hipWorld = [&](const CF &f) { return toWorld(f.cluster[CF::kPelvisCluster], hip[side].value); };
 		bool functional = false;
-		if (hipFit[side]) {
-			// The sphere runs through the ankles: its radius is the leg.
-			leg = fuse(leg, {hipFit[side]->radius, std::max(0.01, 2.0 * hipFit[side]->radiusSigma), EstimateSource::Measured});
-			functional = true;
-		}
+		std::optional<Estimate> standLeg;
 		if (stood && footM[side]) {
 			// Standing still (knees straight): the hip-to-ankle distance
 			// (from a hip placed partly by the leg's prior unless the swings
@@ -691,10 +689,28 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 			for (const CF *f : stand)
 				if (f->hasMarker[CF::kLFootMarker + side])
 					d.push_back(glm::length(ankleOf(*f, side) - hipWorld(*f)));
-			if (d.size() >= 20) {
-				leg = fuse(leg, {percentileOf(d, 0.5), 0.015, hipFit[side] ? EstimateSource::Measured : EstimateSource::Combined});
-				functional = true;
+			if (d.size() >= 20)
+				standLeg = Estimate{percentileOf(d, 0.5), 0.015,
+						    hipFit[side] ? EstimateSource::Measured : EstimateSource::Combined};
+		}
+		if (hipFit[side]) {
+			// The sphere runs through the ankles: its radius is the leg,
+			// unless clearly shorter than the standing leg (a knee kept bent
+			// through the swings still draws a sphere about the hip, of a
+			// shorter radius).
+			const double r = hipFit[side]->radius;
+			if (standLeg && r < standLeg->value - 0.03) {
+				rep.steps[stepIndex(st)].complete = false;
+				rep.steps[stepIndex(st)].note =
+					"the knee stayed bent in the swings: the hip located, the leg measured standing";
+			} else {
+				leg = fuse(leg, {r, std::max(0.01, 2.0 * hipFit[side]->radiusSigma), EstimateSource::Measured});
 			}
+			functional = true;
+		}
+		if (standLeg) {
+			leg = fuse(leg, *standLeg);
+			functional = true;
 		}
 		if (!functional && footM[side]) {
 			// Play only: the longest hip-to-ankle distance while the foot is
@@ -754,6 +770,22 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 			const double r = shoulderFit[side]->radius;
 			arm = std::sqrt(std::max(0.0, r * r - across * across)) - along;
 			armE = {arm, std::hypot(2.0 * shoulderFit[side]->rms, 0.01), EstimateSource::Measured};
+			// Circles drawn with the elbow kept bent still centre on the
+			// shoulder but on a shorter radius: a longer reach elsewhere
+			// (the relaxed arms hang nearly straight) measures the arm.
+			std::vector<double> reachD;
+			for (const CF *f : samples)
+				if (f->hasMarker[CF::kLHandMarker + side])
+					reachD.push_back(glm::length(inFrame(f->cluster[CF::kChestCluster], f->marker[CF::kLHandMarker + side]) -
+								     shoulder[side].value));
+			const double reach = reachD.empty() ? 0.0 : percentileOf(reachD, options.percentile) - std::max(0.0, along);
+			if (reach > arm + 0.03) {
+				arm = reach;
+				armE = {arm, 0.03 * arm, EstimateSource::Measured};
+				StepReport &ar = rep.steps[stepIndex(RoutineStep::Arms)];
+				ar.complete = false;
+				ar.note = "the elbows stayed bent in the circles: the shoulders located, the arms measured from the longest reach";
+			}
 		} else if (handM[side]) {
 			std::vector<double> reachD;
 			for (const CF *f : samples)

@@ -110,7 +110,7 @@ struct PointEstimate {
 // How a routine step went.
 struct StepReport {
 	RoutineStep step = RoutineStep::StandStill;
-	bool seen = false;     // frames showed its motion
+	bool seen = false;     // at least 0.5 s of frames showed its motion
 	bool complete = false; // enough of it to measure what it is for
 	bool used = false;     // its measurement entered the calibration
 	double seconds = 0.0;

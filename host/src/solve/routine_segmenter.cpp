@@ -146,6 +146,25 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 			pelvisY.push_back(fr[i].cluster[CF::kPelvisCluster].position.y);
 	}
 	const Quat trunkRest = meanRotation(tq), headRest = meanRotation(hq);
+	// The relaxed hands relative to the chest cluster (world axes: a bent
+	// trunk carries the shoulders and the hanging hands together).
+	std::array<bool, 2> haveRelaxed{false, false};
+	std::array<Vec3, 2> relaxedHand{Vec3(0.0), Vec3(0.0)};
+	for (int side = 0; side < 2 && !still.empty(); ++side) {
+		std::vector<double> c[3];
+		for (size_t i : still) {
+			const CF &f = fr[i];
+			if (!f.hasCluster[CF::kChestCluster] || !f.hasMarker[CF::kLHandMarker + side])
+				continue;
+			const Vec3 rel = f.marker[CF::kLHandMarker + side] - f.cluster[CF::kChestCluster].position;
+			for (int k = 0; k < 3; ++k)
+				c[k].push_back(rel[k]);
+		}
+		if (c[0].size() >= 10) {
+			haveRelaxed[static_cast<size_t>(side)] = true;
+			relaxedHand[static_cast<size_t>(side)] = Vec3(percentileOf(c[0], 0.5), percentileOf(c[1], 0.5), percentileOf(c[2], 0.5));
+		}
+	}
 	d.standingPelvisHeight = still.empty() ? percentileOf(pelvisY, 0.9) : percentileOf(pelvisY, 0.5);
 
 	std::vector<double> steps;
@@ -166,6 +185,15 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 		const double drop = pelvis ? d.standingPelvisHeight - f.cluster[CF::kPelvisCluster].position.y : 0.0;
 		const double trunkTurn = hasTrunk[i] ? angleDegrees(trunkRel[i], trunkRest) : 0.0;
 		const double headTurn = hasHead[i] ? angleDegrees(headRel[i], headRest) : 0.0;
+		// Upright: the chest cluster within 45 deg of straight above the
+		// pelvis cluster (60 for the trunk step's bends); the routine is done
+		// standing, and lying or crawling must not look like it.
+		double upCos = -1.0;
+		if (pelvis && chest) {
+			const Vec3 tr = f.cluster[CF::kChestCluster].position - f.cluster[CF::kPelvisCluster].position;
+			upCos = tr.y / std::max(glm::length(tr), 1e-9);
+		}
+		const bool upright = upCos >= std::sqrt(0.5), bentUpright = upCos >= 0.5;
 		int label = -1;
 		bool armsOut = false;
 		if (chest) {
@@ -175,14 +203,17 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 				if (!f.hasMarker[m])
 					continue;
 				const Vec3 rel = f.marker[m] - c.position;
-				if (glm::length(rel) >= o.armReach && rel.y >= -o.armBelowChest)
+				if (haveRelaxed[static_cast<size_t>(side)] ? glm::length(rel - relaxedHand[static_cast<size_t>(side)]) >= o.armLift
+									     : glm::length(rel) >= o.armReach && rel.y >= -o.armBelowChest)
 					armsOut = true;
 			}
 		}
-		if (pelvis && flat && drop >= o.squatDrop) {
+		if (!bentUpright) {
+			label = -1;
+		} else if (pelvis && flat && drop >= o.squatDrop && upright) {
 			label = static_cast<int>(RoutineStep::Squat);
 			squatDrop = std::max(squatDrop, drop);
-		} else if (pelvis && (swinging(i, 0) != swinging(i, 1))) {
+		} else if (pelvis && upright && drop < o.squatDrop && (swinging(i, 0) != swinging(i, 1))) {
 			const int side = swinging(i, 0) ? 0 : 1;
 			label = static_cast<int>(side == 0 ? RoutineStep::LeftLeg : RoutineStep::RightLeg);
 			// Swing about the hip, approximately: the foot's distance from
@@ -194,7 +225,7 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 			const double horiz = std::hypot(fp.x - p.x, fp.z - p.z);
 			const double swing = std::atan2(std::max(horiz, 1e-9), std::max(lever - up, 1e-9)) * kDeg;
 			legSwing[side] = std::max(legSwing[side], swing);
-		} else if (chest && flat && armsOut) {
+		} else if (chest && flat && upright && armsOut) {
 			label = static_cast<int>(RoutineStep::Arms);
 			const RigidPose &c = f.cluster[CF::kChestCluster];
 			for (int side = 0; side < 2; ++side) {
@@ -209,11 +240,11 @@ RoutineDetection detectRoutine(const std::vector<CalibrationFrame> &fr, const Ro
 		} else if (hasTrunk[i] && flat && (trunkTurn >= o.turnDegrees || trunkRate[i] >= o.turnSpeed)) {
 			label = static_cast<int>(RoutineStep::Trunk);
 			trunkRange = std::max(trunkRange, trunkTurn);
-		} else if (hasHead[i] && flat && trunkTurn < o.restDegrees &&
+		} else if (hasHead[i] && flat && upright && trunkTurn < o.restDegrees &&
 			   (headTurn >= o.turnDegrees || headRate[i] >= o.turnSpeed)) {
 			label = static_cast<int>(RoutineStep::Head);
 			headRange = std::max(headRange, headTurn);
-		} else if (flat && speed[i] < o.stillSpeed && trunkTurn < o.restDegrees && headTurn < o.turnDegrees) {
+		} else if (flat && upright && speed[i] < o.stillSpeed && trunkTurn < o.restDegrees && headTurn < o.turnDegrees) {
 			label = static_cast<int>(RoutineStep::StandStill);
 		}
 		d.label[i] = label;

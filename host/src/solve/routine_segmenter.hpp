@@ -9,15 +9,20 @@
 //            height;
 //  - legs:   one foot at least footUp above its flat height or moving at
 //            swingSpeed, the other flat and still;
-//  - arms:   both feet flat, a hand at least armReach from the chest cluster
-//            and no lower than armBelowChest under it (arms out to the sides);
+//  - arms:   both feet flat, a hand at least armLift from where it hangs
+//            relaxed (relative to the chest cluster, world axes: a bent trunk
+//            carries the shoulders and hands together); when never still, at
+//            least armReach from the chest cluster and no lower than
+//            armBelowChest under it;
 //  - trunk:  feet flat, the chest turned at least turnDegrees from its rest
 //            orientation in the pelvis frame, or turning at turnSpeed;
 //  - head:   feet flat, the trunk at rest, the head turned or turning the
 //            same way in the chest frame;
 //  - stand:  feet flat, trunk and head at rest, every point slower than
 //            stillSpeed;
-// checked in that order, then each frame takes the label most frames
+// checked in that order, and only while upright (the chest cluster within
+// 45 deg of straight above the pelvis cluster, 60 for the trunk's bends:
+// lying or crawling is never a step), then each frame takes the label most frames
 // within smoothWindow have (marker noise makes single frames flicker
 // between standing and a slow turn). Rest orientations and the standing pelvis height are
 // taken from the still frames (all frames when none are still).
@@ -51,8 +56,9 @@ struct RoutineOptions {
 	double swingSpeed = 0.3;     // m/s: a swinging foot
 	double footFlat = 0.03;      // m: within this of the flat height = flat
 	double squatDrop = 0.12;     // m
-	double armReach = 0.45;      // m from the chest cluster origin
-	double armBelowChest = 0.35; // m
+	double armLift = 0.2;        // m from the relaxed hand's place
+	double armReach = 0.45;      // m from the chest cluster origin (never still)
+	double armBelowChest = 0.35; // m (never still)
 	double turnDegrees = 8.0;
 	double turnSpeed = 30.0;     // deg/s
 	double restDegrees = 6.0;    // trunk "at rest" for the head step

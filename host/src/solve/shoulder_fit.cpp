@@ -247,8 +247,10 @@ std::optional<SphereFit> fitShoulderCentre(const std::vector<Vec3> &hands, const
 	for (int pass = 0; pass < 2; ++pass) {
 		const double share = pass == 0 ? std::min(o.straightShare, o.firstPassShare) : o.straightShare;
 		std::vector<Vec3> pts = straightArmPoints(hands, centre, share);
-		if (static_cast<int>(pts.size()) < o.minPoints || narrowSpread(pts, centre) < o.minSpread ||
-		    outOfPlane(pts) < o.minDepth)
+		// The spread and depth are judged on the final selection: from a
+		// prior a few centimetres off, the loose first one can look narrow.
+		if (static_cast<int>(pts.size()) < o.minPoints ||
+		    (pass == 1 && (narrowSpread(pts, centre) < o.minSpread || outOfPlane(pts) < o.minDepth)))
 			return std::nullopt;
 		// Fit; drop points well inside (a bent elbow), refit.
 		for (int round = 0; round < 3; ++round) {

@@ -49,7 +49,7 @@ else()
 endif()
 set_tests_properties(host_render_window_test PROPERTIES LABELS host TIMEOUT 60
   SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
-doppel_add_gtest(host_calibration_test SOURCES calibration_test.cpp LIBS doppel::solve LABELS host)
+doppel_add_gtest(host_calibration_test SOURCES calibration_test.cpp LIBS doppel::fake doppel::io doppel::solve LABELS host)
 # Issue 12's evaluation harness: the routine performer, placement draws,
 # retargeting, bodies and split (host/src/fake), and the driver end to end.
 doppel_add_gtest(host_fake_routine_test SOURCES fake_routine_test.cpp LIBS doppel::fake doppel::io LABELS host)

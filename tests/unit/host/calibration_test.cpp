@@ -1,7 +1,9 @@
 // Pure pieces of the performer calibration on data made here, not by the
 // code under test: SCoRE on two rigid marker triangles turning about a known
 // point (noisy markers, fitted by Horn's method), sphere fits with bent-limb
-// samples, the routine segmenter on a hand-made routine.
+// samples, the routine segmenter on a hand-made routine; then the whole
+// calibration on doppel-fake's routine performer (full, quick and skipped
+// steps) for what the report says.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +11,12 @@
 #include <functional>
 #include <random>
 
+#include "fake/bodies.hpp"
+#include "fake/marker_synth.hpp"
+#include "fake/placement.hpp"
+#include "fake/routine_take.hpp"
+#include "io/marker_set_file.hpp"
+#include "solve/performer_calibration.hpp"
 #include "solve/rigid_fit.hpp"
 #include "solve/routine_segmenter.hpp"
 #include "solve/score.hpp"
@@ -268,4 +276,91 @@ TEST(RoutineSegmenter, FindsEachStepFromItsMotion)
 	EXPECT_EQ(p.steps[static_cast<int>(S::LeftLeg)].frames, 0);
 	EXPECT_EQ(p.steps[static_cast<int>(S::Squat)].frames, 0);
 	EXPECT_GT(p.steps[static_cast<int>(S::Head)].frames, 200);
+}
+
+namespace {
+
+// doppel-fake's routine performer (a different author's model of the
+// routine) on a synthetic body of the tuning half with a drawn placement,
+// 1 mm noise, 100 Hz; the calibration report of what it did.
+solve::CalibrationReport routineReport(const std::string &variant, uint64_t seed, double *trueStature = nullptr)
+{
+	const solve::MarkerSet set = io::loadMarkerSet("data/markersets/booth13.json");
+	const fake::Body body = fake::syntheticBody(seed);
+	const solve::MarkerSet worn = fake::wornMarkerSet(set, fake::drawPlacement(body.skeleton, set, seed));
+	fake::RoutineTake take(body.skeleton, fake::parseRoutineVariant(variant), seed, nullptr, 100.0);
+	fake::SynthOptions so;
+	so.noiseMm = 1.0;
+	so.seed = seed;
+	fake::MarkerSynth synth(worn, so);
+	solve::PerformerCalibrator cal(set);
+	for (int i = 0; i < take.frameCount(); ++i)
+		cal.add(synth.frame(model::forwardKinematics(take.skeleton(), take.posture(i)), i, i * take.frameTime()));
+	solve::CalibrationReport rep;
+	cal.calibrate(&rep);
+	if (trueStature)
+		*trueStature = body.stature;
+	return rep;
+}
+
+const solve::StepReport &stepOf(const solve::CalibrationReport &r, solve::RoutineStep s)
+{
+	return r.steps[static_cast<int>(s)];
+}
+
+} // namespace
+
+TEST(RoutineCalibration, FullRoutineUsesEveryMeasuringStep)
+{
+	using S = solve::RoutineStep;
+	for (uint64_t seed : {11u, 12u}) {
+		double h = 0.0;
+		const solve::CalibrationReport r = routineReport("full", seed, &h);
+		for (S s : {S::StandStill, S::Head, S::Trunk, S::Arms, S::LeftLeg, S::RightLeg, S::Squat})
+			EXPECT_TRUE(stepOf(r, s).seen) << solve::routineStep(s).name << " seed " << seed;
+		for (S s : {S::StandStill, S::Head, S::Trunk, S::Arms, S::LeftLeg, S::RightLeg})
+			EXPECT_TRUE(stepOf(r, s).used) << solve::routineStep(s).name << ": " << stepOf(r, s).note;
+		EXPECT_FALSE(r.quickStart);
+		EXPECT_TRUE(r.neckMeasured) << r.summary();
+		EXPECT_TRUE(r.shoulderFitted[0] && r.shoulderFitted[1]) << r.summary();
+		EXPECT_EQ(r.hip[0].source, solve::EstimateSource::Combined);
+		EXPECT_EQ(r.statureEstimate.source, solve::EstimateSource::Measured);
+		// Within 3 % (the routine performer stands its toe joints on the
+		// floor, 1.2 % of the stature lower than the stature counts them).
+		EXPECT_NEAR(r.statureEstimate.value, h, 0.03 * h) << r.summary();
+		// The squat is seen but cannot measure (no marker on the shins).
+		EXPECT_FALSE(stepOf(r, S::Squat).used);
+		EXPECT_FALSE(stepOf(r, S::Squat).note.empty());
+	}
+}
+
+TEST(RoutineCalibration, SkippedAndQuickStepsAreReportedMissed)
+{
+	using S = solve::RoutineStep;
+	const solve::CalibrationReport quick = routineReport("quick", 13);
+	EXPECT_TRUE(quick.quickStart);
+	EXPECT_TRUE(stepOf(quick, S::StandStill).used);
+	for (S s : {S::Head, S::Arms, S::LeftLeg, S::RightLeg, S::Squat}) {
+		EXPECT_FALSE(stepOf(quick, s).used) << solve::routineStep(s).name;
+		EXPECT_EQ(stepOf(quick, s).note, "not seen") << solve::routineStep(s).name;
+	}
+	EXPECT_GE(quick.missed().size(), 5u);
+	EXPECT_FALSE(quick.neckMeasured);
+	EXPECT_EQ(quick.shoulder[0].source, solve::EstimateSource::Combined); // from the standing neck + prior
+
+	const solve::CalibrationReport noArms = routineReport("skip=arms", 14);
+	EXPECT_FALSE(stepOf(noArms, S::Arms).seen);
+	EXPECT_FALSE(stepOf(noArms, S::Arms).used);
+	EXPECT_FALSE(noArms.shoulderFitted[0] || noArms.shoulderFitted[1]);
+	EXPECT_TRUE(stepOf(noArms, S::Head).used);
+	EXPECT_TRUE(stepOf(noArms, S::LeftLeg).used);
+
+	const solve::CalibrationReport noLeft = routineReport("skip=left-leg", 15);
+	EXPECT_FALSE(stepOf(noLeft, S::LeftLeg).used);
+	EXPECT_TRUE(stepOf(noLeft, S::RightLeg).used);
+	EXPECT_EQ(noLeft.hip[0].source, solve::EstimateSource::Combined);
+	bool listed = false;
+	for (const std::string &m : noLeft.missed())
+		listed = listed || m.rfind("left-leg", 0) == 0;
+	EXPECT_TRUE(listed);
 }

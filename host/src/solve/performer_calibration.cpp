@@ -667,7 +667,11 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 	}
 
 	// ---- Legs.
-	const double thighPerLeg = body.thigh / (body.thigh + body.shin);
+	// The split between the bones: published anthropometry (Winter 2009)
+	// for a player the routine measured (options.routineSplits), the prior
+	// body shape's otherwise (see the header).
+	const bool anthroSplits = options.routineSplits && stood;
+	const double thighPerLeg = anthroSplits ? kThighPerLeg : body.thigh / (body.thigh + body.shin);
 	for (int side = 0; side < 2; ++side) {
 		const int thigh = kLThigh + 4 * side, shin = thigh + 1, foot = thigh + 2;
 		std::vector<double> footY;
@@ -754,7 +758,7 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 	}
 
 	// ---- Arms.
-	const double upperPerArm = body.upperArm / (body.upperArm + body.forearm);
+	const double upperPerArm = anthroSplits ? kUpperArmPerArm : body.upperArm / (body.upperArm + body.forearm);
 	for (int side = 0; side < 2; ++side) {
 		const int clav = kLClavicle + 4 * side, upper = clav + 1, fore = clav + 2, hand = clav + 3;
 		const double armPerH = options.armPerH > 0.0 ? options.armPerH : body.upperArm + body.forearm;

@@ -33,13 +33,18 @@
 //  - leg length: the hip sphere's radius, the hip-to-ankle distance standing
 //    still, or (play only) the longest flat-foot hip-to-ankle distance;
 //    arm length: the shoulder sphere's radius or the longest straight reach;
-//  - priors: the split of each limb between its two bones and the toes from
-//    the prior's body shape: published anthropometry (prior.body =
-//    BodyModel::Published: Winter 2009, de Leva 1996) or the mean of 43 CMU
-//    subjects (the default: on the CMU test clips the published splits put
-//    the p95 0.2-0.9 cm higher); the hand and foot markers' offsets from
-//    the wrist and ankle: the marker set's nominal ones, with its placement
-//    range as their uncertainty.
+//  - priors: the split of each limb between its two bones from published
+//    anthropometry (Winter 2009: thigh 0.499 of the leg, upper arm 0.560 of
+//    the arm) once the routine was seen (its standing step; routineSplits),
+//    else, like the toes and the spine, from the prior's body shape (the
+//    CMU mean by default, or published with prior.body = Published). Why
+//    two: on the tuning bodies of the routine evaluation (CMU subjects and
+//    synthetic bodies blended between both shapes) Winter's splits lowered
+//    the knees' median 4.28 -> 3.63 cm and the elbows' 4.74 -> 4.22 cm,
+//    while on the CMU clips calibrated from play alone (host_accuracy_test)
+//    they raised the p95 by up to 0.9 cm (09_01). The hand and foot
+//    markers' offsets from the wrist and ankle: the marker set's nominal
+//    ones, with its placement range as their uncertainty.
 #pragma once
 
 #include <array>
@@ -83,6 +88,9 @@ struct CalibrationOptions {
 	// the sides, the optional calibration move. Otherwise they come from the
 	// body shape.
 	bool fitShoulders = true;
+	// Bone splits from published anthropometry once the routine's standing
+	// step was seen (see above).
+	bool routineSplits = true;
 	// The floor is world y = 0 (DESIGN.md). When the flat feet put the
 	// ankles implausibly high or low over it (a recording in another
 	// frame), the floor is taken from the foot markers instead.

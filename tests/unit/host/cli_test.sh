@@ -155,4 +155,13 @@ awk '{ match($0, /"frame":[0-9]+/); n = substr($0, RSTART + 8, RLENGTH - 8) + 41
 check "eval warns when few frames match" grep -q "warning: only 1 of 416 frames match" "$tmp/few.err"
 sed -n 3p "$tmp/s.jsonl" | cat "$tmp/s.jsonl" - >"$tmp/repeat.jsonl"
 check_error "eval, a repeated posture frame" 1 "repeat.jsonl:417: frame" "$bin/doppel-eval" --truth "$tmp/t.jsonl" --solved "$tmp/repeat.jsonl"
+# Issue 12: the calibration routine (arms skipped) -> doppel-solve --calibration-report.
+check "routine take, arms skipped" "$bin/doppel-fake" --performer routine --routine-variant skip=arms --body synthetic:21 --placement drawn --seed 21 --noise-mm 1 --fps 100 --out "$tmp/routine.jsonl"
+check "solve with a calibration report" "$bin/doppel-solve" --quiet --calib-seconds 60 --in "$tmp/routine.jsonl" --out /dev/null --calibration-report "$tmp/report.json"
+check "report format" grep -q '"format": "doppel-calibration-report"' "$tmp/report.json"
+check "report: stature measured" sh -c "tr -d ' \n' <'$tmp/report.json' | grep -q '\"stature\":{\"sigma\":[0-9.]*,\"source\":\"measured\"'"
+check "report: arms missed" grep -q '"arms: not seen"' "$tmp/report.json"
+check "report: head used" sh -c "tr -d ' \n' <'$tmp/report.json' | grep -q '\"name\":\"head\",\"note\":\"\",\"range\":[0-9.]*,\"range_unit\":\"deg\",\"seconds\":[0-9.]*,\"seen\":true,\"used\":true'"
+check_error "report in a missing folder" 1 "cannot create file" "$bin/doppel-solve" --quiet --in "$tmp/routine.jsonl" --out /dev/null --calibration-report "$tmp/none/report.json"
+check_error "report over the input" 1 "the output would overwrite the input" "$bin/doppel-solve" --quiet --in "$tmp/routine.jsonl" --out /dev/null --calibration-report "$tmp/routine.jsonl"
 exit $fail

@@ -295,7 +295,19 @@ TEST(MarkerSet, Booth13Loads)
 		EXPECT_EQ(c.markers.size(), 3u);
 	// Cluster marker offsets include the cluster origin.
 	const auto &ha = ms.markers[*ms.findLabel("head_a")];
-	EXPECT_LT(glm::length(ha.offsetInSegment - Vec3(-0.0657, 0.20, -0.0285)), 1e-12);
+	EXPECT_LT(glm::length(ha.offsetInSegment - Vec3(-0.0657, 0.342, -0.0285)), 1e-12);
+	// Placement ranges: clusters +-5 cm, gloves and shoes +-2 cm; the cap
+	// sits 15 mm over the vertex, moved with the head by placedOnBody.
+	EXPECT_DOUBLE_EQ(ms.clusters[1].placementRange, 0.05);
+	EXPECT_DOUBLE_EQ(ms.markers[*ms.findLabel("lhand")].placementRange, 0.02);
+	EXPECT_DOUBLE_EQ(ms.clusters[0].aboveVertex, 0.015);
+	EXPECT_LT(ms.clusters[1].aboveVertex, 0.0);
+	model::Skeleton body = model::makeSkeleton({});
+	body.tip[model::kHead] = Vec3(0.0, 0.25, 0.0);
+	const solve::MarkerSet on = solve::placedOnBody(ms, body);
+	EXPECT_NEAR(on.clusters[0].originInSegment.y, 0.265, 1e-12);
+	EXPECT_NEAR(on.markers[*on.findLabel("head_a")].offsetInSegment.y, 0.265, 1e-12);
+	EXPECT_EQ(on.clusters[1].originInSegment, ms.clusters[1].originInSegment);
 }
 
 TEST(MarkerSet, Malformed)
@@ -322,7 +334,7 @@ TEST(MarkerSet, Malformed)
 		{"duplicate label", replace("\"label\": \"rfoot\"", "\"label\": \"lfoot\""), {"markers[12].label", "duplicate"}},
 		{"unknown cluster", replace("\"cluster\": \"head\",   \"p\": [-0.0657", "\"cluster\": \"hat\",   \"p\": [-0.0657"),
 		 {"markers[0].cluster", "hat"}},
-		{"short vector", replace("[ 0.0, 0.0, 0.07] }", "[ 0.0, 0.07] }"), {"nominal_offset_in_segment", "3 numbers"}},
+		{"short vector", replace("[ 0.0, 0.0, 0.07], \"placement", "[ 0.0, 0.07], \"placement"), {"nominal_offset_in_segment", "3 numbers"}},
 		{"far marker", replace("[ 0.05, 0.02, 0.0]", "[ 5.0, 0.02, 0.0]"), {"nominal_offset_in_segment[0]", "out of range"}},
 		{"string number", replace("[ 0.05, 0.02, 0.0]", "[ \"0.05\", 0.02, 0.0]"), {"expected a number"}},
 		{"cluster of two", [&] {
@@ -337,6 +349,14 @@ TEST(MarkerSet, Malformed)
 		{"bad human_segments", replace("\"rfoot\", \"rtoe\"]", "\"rtoe\", \"rfoot\"]"), {"human_segments[18]"}},
 		{"truncated", good.substr(0, good.size() / 2), {"ms: JSON", "syntax error"}},
 		{"not an object", "[1,2,3]", {"ms: ", "expected an object"}},
+		{"placement range too big", replace("\"placement_range_m\": 0.05,", "\"placement_range_m\": 0.5,"),
+		 {"clusters[0].placement_range_m", "out of range"}},
+		{"vertex cap on the chest", replace("\"nominal_origin_in_segment\": [0.0, 0.18, -0.12],",
+						    "\"nominal_origin_in_segment\": [0.0, 0.18, -0.12], \"above_vertex_m\": 0.01,"),
+		 {"clusters[1].above_vertex_m", "head"}},
+		{"range on a cluster marker", replace("\"cluster\": \"head\",   \"p\": [-0.0657, 0.0,    -0.0185] }",
+						      "\"cluster\": \"head\",   \"p\": [-0.0657, 0.0,    -0.0185], \"placement_range_m\": 0.01 }"),
+		 {"markers[0].placement_range_m"}},
 	};
 	for (const Case &c : cases)
 		expectError([&] { io::parseMarkerSet(c.text, "ms"); }, c.needles, c.legend);

@@ -57,3 +57,16 @@ add_test(NAME host_eval_calibration_test
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_calibration_test.sh $<TARGET_FILE_DIR:doppel-fake>
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(host_eval_calibration_test PROPERTIES TIMEOUT 120 LABELS host)
+# Issue 12's acceptance bars the performer calibration meets on the held-out
+# bodies (data/bodies/split.json), gated on a subset that runs in about 30 s:
+# 2 CMU + 2 synthetic held-out bodies, a walk, a turn-free walk and boxing,
+# drawn placements, 1 mm noise. Full routine: pooled median <= 2.5 cm; quick
+# start: pooled median <= 4 cm. (The p95 bars, the per-group medians and the
+# stature bar are not met on the whole held-out half: figures in the commit
+# messages, not gated.)
+add_test(NAME host_calibration_accuracy_test
+  COMMAND $<TARGET_FILE:doppel-eval-calibration> --half held-out --cmu 2 --synthetic 2
+          --clips 16_47,08_04,13_18 --jobs 2 --report-stature
+          --max-median-cm 2.5 --quick-max-median-cm 4
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_calibration_accuracy_test PROPERTIES TIMEOUT 180 LABELS host)

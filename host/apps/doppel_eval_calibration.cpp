@@ -23,6 +23,7 @@
 #include <mutex>
 #include <optional>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -68,7 +69,8 @@ const char *kHelp =
 	"  --ungated LIST       clips reported but not pooled or gated (default 140_03)\n"
 	"  --modes LIST         quick and/or full (default quick,full)\n"
 	"  --variant V          the full mode's routine variant (default full; see\n"
-	"                       doppel-fake --routine-variant)\n"
+	"                       doppel-fake --routine-variant), or stranger: skips,\n"
+	"                       partial steps and bent limbs drawn per take\n"
 	"  --placement P        drawn (default), body or file (doppel-fake --placement)\n"
 	"  --noise-mm S         marker noise (default 1)\n"
 	"  --dropout P          marker dropout probability (default 0)\n"
@@ -83,7 +85,10 @@ const char *kHelp =
 	"                       data/markersets/booth13.json); the placement is drawn\n"
 	"                       around the body, never read from it\n"
 	"  --report-stature     pass --calibration-report FILE to the solver and read\n"
-	"                       its \"stature\" (metres) instead of the stderr summary\n"
+	"                       its \"stature\" (metres, or {\"value\": metres}) instead of\n"
+	"                       the stderr summary; when it lists \"missed\" steps, say\n"
+	"                       per mode how many skipped steps it named, and how many\n"
+	"                       performed ones\n"
 	"output and gates (exit 3 when one fails; full mode and gated clips unless\n"
 	"quick-):\n"
 	"  --per-body           also print one row per body and clip\n"
@@ -104,6 +109,12 @@ struct Run {
 	solve::GroupErrors errors;
 	double trueStature = 0.0, solvedStature = std::nan("");
 	double calibSeconds = 0.0;
+	std::string variant; // as performed
+	// With --report-stature, when the report lists "missed" steps: the
+	// steps skipped (quick start: all but the first), how many of them the
+	// report names as missed, and the performed ones it names.
+	bool haveMissed = false;
+	int skipped = 0, skippedReported = 0, performedReported = 0;
 };
 
 std::vector<std::string> splitList(const std::string &s, char sep)
@@ -127,8 +138,8 @@ uint64_t mix(uint64_t a, uint64_t b)
 }
 
 // Runs @argv, stdout to /dev/null, stderr to @errPath. Returns the exit
-// status, or -1 when it could not start or was killed.
-int runProgram(const std::vector<std::string> &argv, const std::string &errPath)
+// status, or -1 when it could not start or was killed (@why says which).
+int runProgram(const std::vector<std::string> &argv, const std::string &errPath, std::string *why)
 {
 	std::vector<char *> cargs;
 	for (const auto &a : argv)
@@ -141,12 +152,20 @@ int runProgram(const std::vector<std::string> &argv, const std::string &errPath)
 	pid_t pid = 0;
 	int rc = posix_spawn(&pid, cargs[0], &fa, nullptr, cargs.data(), environ);
 	posix_spawn_file_actions_destroy(&fa);
-	if (rc != 0)
+	if (rc != 0) {
+		*why = "could not start: " + std::string(std::strerror(rc));
 		return -1;
+	}
 	int status = 0;
 	while (waitpid(pid, &status, 0) < 0)
-		if (errno != EINTR)
+		if (errno != EINTR) {
+			*why = "lost: " + std::string(std::strerror(errno));
 			return -1;
+		}
+	if (WIFSIGNALED(status))
+		*why = "killed by signal " + std::to_string(WTERMSIG(status));
+	else if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+		*why = "could not run (exit 127)";
 	return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -180,7 +199,7 @@ struct Setup {
 	solve::MarkerSet set;
 	std::string markerSetPath, solver, work;
 	std::vector<std::string> solverArgs;
-	bool routineWindow = true, reportStature = false, keepFiles = false;
+	bool routineWindow = true, reportStature = false, keepFiles = false, stranger = false;
 };
 
 void perform(const Setup &S, Run &r, int index)
@@ -191,7 +210,10 @@ void perform(const Setup &S, Run &r, int index)
 	// Quick and full takes of one body and clip share the placement, the
 	// routine's draws and the noise: they differ only in what is performed.
 	const uint64_t takeSeed = mix(mix(S.seed, static_cast<uint64_t>(r.body) + 1), static_cast<uint64_t>(r.clip) + 1);
-	fake::RoutineVariant variant = S.modes[r.mode] == "quick" ? fake::parseRoutineVariant("quick") : S.fullVariant;
+	fake::RoutineVariant variant = S.modes[r.mode] == "quick" ? fake::parseRoutineVariant("quick")
+				       : S.stranger			  ? fake::strangerVariant(mix(takeSeed, 4))
+									  : S.fullVariant;
+	r.variant = fake::routineVariantName(variant);
 	fake::RoutineTake take(body.skeleton, variant, takeSeed, &clip, 0.0);
 	fake::SynthOptions so;
 	so.noiseMm = S.noiseMm;
@@ -231,10 +253,11 @@ void perform(const Setup &S, Run &r, int index)
 	if (S.reportStature)
 		argv.insert(argv.end(), {"--calibration-report", report});
 	argv.insert(argv.end(), S.solverArgs.begin(), S.solverArgs.end());
-	const int rc = runProgram(argv, err);
+	std::string why;
+	const int rc = runProgram(argv, err, &why);
 	const std::string errText = readText(err);
 	if (rc != 0) {
-		r.error = "doppel-solve exited " + std::to_string(rc) + ": " + lastLine(errText);
+		r.error = S.solver + (rc < 0 ? " " + why : " exited " + std::to_string(rc)) + ": " + lastLine(errText);
 		return;
 	}
 	try {
@@ -261,6 +284,20 @@ void perform(const Setup &S, Run &r, int index)
 			if (!v || !v->is_number())
 				throw io::InputError(report + ": stature: expected a number (metres) or {\"value\": metres}");
 			r.solvedStature = v->get<double>();
+			if (j.contains("missed") && j["missed"].is_array()) {
+				std::set<std::string> missed;
+				for (const auto &m : j["missed"])
+					if (m.is_string()) // "STEP" or "STEP: why"
+						missed.insert(m.get<std::string>().substr(0, m.get<std::string>().find(':')));
+				r.haveMissed = true;
+				for (int i = 0; i < solve::kRoutineStepCount; ++i) {
+					const bool skip = (variant.quick && i > 0) || variant.how[i] == fake::StepHow::Skipped;
+					const bool named = missed.count(std::string(solve::kRoutine[i].name)) != 0;
+					r.skipped += skip;
+					r.skippedReported += skip && named;
+					r.performedReported += !skip && named;
+				}
+			}
 		} else {
 			static const std::regex kStature("stature ([0-9.]+) m");
 			std::smatch m;
@@ -361,8 +398,10 @@ int main(int argc, char **argv)
 	for (const auto &m : S.modes)
 		if (m != "quick" && m != "full")
 			return usage("--modes: '" + m + "': expected quick or full");
+	S.stranger = args.str("--variant", "") == "stranger";
 	try {
-		S.fullVariant = fake::parseRoutineVariant(args.str("--variant", "full"));
+		if (!S.stranger)
+			S.fullVariant = fake::parseRoutineVariant(args.str("--variant", "full"));
 	} catch (const std::invalid_argument &e) {
 		return usage(std::string("--variant") + (e.what() + std::strlen("--routine-variant")));
 	}
@@ -477,7 +516,9 @@ int main(int argc, char **argv)
 		for (int m = 0; m < static_cast<int>(S.modes.size()); ++m) {
 			const bool quick = S.modes[m] == "quick";
 			std::printf("\n%s (%s):\n", quick ? "quick start" : "full routine",
-				    quick ? "stand still only" : fake::routineVariantName(S.fullVariant).c_str());
+				    quick      ? "stand still only"
+				    : S.stranger ? "stranger: a variant drawn per take"
+						 : fake::routineVariantName(S.fullVariant).c_str());
 			std::printf("  %-18s %6s | pooled median    p95 | medians: hips knees ankles should elbows wrists  head | stature err %%: median   max\n",
 				    "clip", "frames");
 			solve::GroupErrors all;
@@ -521,6 +562,20 @@ int main(int argc, char **argv)
 				}
 			}
 			row("gated", all, allStature);
+			{
+				int runsWith = 0, skipped = 0, named = 0, wrong = 0;
+				for (const auto &r : runs)
+					if (r.mode == m && r.ok && r.haveMissed) {
+						++runsWith;
+						skipped += r.skipped;
+						named += r.skippedReported;
+						wrong += r.performedReported;
+					}
+				if (runsWith)
+					std::printf("  missed steps: the reports of %d runs name %d of the %d steps skipped, and %d "
+						    "steps performed\n",
+						    runsWith, named, skipped, wrong);
+			}
 			std::printf("  (* reported, not pooled or gated; stature error: solved - true, %% of true)\n");
 			std::printf("  joint groups over the gated clips:\n%s", all.table("    ").c_str());
 			json += "},\"gated\":" + jsonFigures(all) + "}";
@@ -549,11 +604,11 @@ int main(int argc, char **argv)
 		json += "},\"runs\":[";
 		for (size_t i = 0; i < runs.size(); ++i) {
 			const Run &r = runs[i];
-			char buf[256];
+			char buf[512];
 			std::snprintf(buf, sizeof buf,
-				      "%s{\"mode\":\"%s\",\"clip\":\"%s\",\"body\":\"%s\",\"ok\":%s,\"stature_true\":%.4f,"
-				      "\"stature_solved\":",
-				      i ? "," : "", S.modes[r.mode].c_str(), S.clipNames[r.clip].c_str(),
+				      "%s{\"mode\":\"%s\",\"variant\":\"%s\",\"clip\":\"%s\",\"body\":\"%s\",\"ok\":%s,"
+				      "\"stature_true\":%.4f,\"stature_solved\":",
+				      i ? "," : "", S.modes[r.mode].c_str(), r.variant.c_str(), S.clipNames[r.clip].c_str(),
 				      S.bodies[r.body].name.c_str(), r.ok ? "true" : "false", r.trueStature);
 			json += buf;
 			if (std::isnan(r.solvedStature))

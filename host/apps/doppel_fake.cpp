@@ -34,6 +34,8 @@
 #include "io/marker_set_file.hpp"
 #include "io/posture_jsonl.hpp"
 
+#include <nlohmann/json.hpp>
+
 using namespace doppel;
 
 namespace {
@@ -56,15 +58,17 @@ const char *kHelp =
 	"  --routine-variant V routine: full (default), quick (stand still only), or a\n"
 	"                      comma-separated list of skip=STEP, partial=STEP,\n"
 	"                      bent-arms, bent-knees (STEP: stand, head, trunk, arms,\n"
-	"                      left-leg, right-leg, squat)\n"
+	"                      left-leg, right-leg, squat), or stranger: skips, partial\n"
+	"                      steps and bent limbs drawn from --seed (--info says which)\n"
 	"  --then CLIP.bvh     routine: then perform this clip, retargeted onto the body\n"
 	"                      (its joint rotations, the body's bone lengths); the take\n"
 	"                      runs at the clip's frame rate\n"
 	"  --body SPEC         routine and --bvh: the body: synthetic:SEED (1.40-2.00 m,\n"
 	"                      segments varied +-10 %), cmu:SUBJECT (data/skeletons/cmu),\n"
 	"                      cmu-clip:CLIP (a data/motions/cmu clip's subject) or a\n"
-	"                      .bvh file's skeleton (default for routine: a 1.70 m\n"
-	"                      body from --height; with --bvh the clip is retargeted)\n"
+	"                      .bvh file's skeleton (default for routine: the generic\n"
+	"                      body of --height, the CMU mean shape; with --bvh the\n"
+	"                      clip is retargeted onto the body)\n"
 	"  --take NAME         a seeded take for the walking tests: walk-1hz, walk-1.5hz,\n"
 	"                      walk-2hz, walk-3hz (cadence in steps/s), walk-turn,\n"
 	"                      walk-hesitant, walk-backward, walk-dropout or mixed (no\n"
@@ -90,7 +94,8 @@ const char *kHelp =
 	"  --dropout P         probability a marker is missing in a frame (0..1)\n"
 	"  --occlusion-rate R  occlusions per marker per second\n"
 	"  --occlusion-s S     length of each occlusion in seconds (default 0.2)\n"
-	"  --seed N            random seed (default 1)\n"
+	"  --seed N            random seed: noise, the routine's speed, ranges and\n"
+	"                      pauses, the drawn placement (default 1)\n"
 	"outputs:\n"
 	"  --out FILE          marker JSONL (default '-' = stdout)\n"
 	"  --truth FILE        ground-truth posture JSONL (segment origins are the\n"
@@ -237,7 +242,8 @@ int main(int argc, char **argv)
 	fake::RoutineVariant variant;
 	if (args.has("--routine-variant")) {
 		try {
-			variant = fake::parseRoutineVariant(args.str("--routine-variant", ""));
+			const std::string v = args.str("--routine-variant", "");
+			variant = v == "stranger" ? fake::strangerVariant(so.seed) : fake::parseRoutineVariant(v);
 		} catch (const std::invalid_argument &e) {
 			std::fprintf(stderr, "doppel-fake: %s\n", e.what());
 			return 2;
@@ -306,7 +312,7 @@ int main(int argc, char **argv)
 				body.emplace();
 				body->name = "generic";
 				body->skeleton = model::makeSkeleton(sc.body);
-				body->stature = sc.body.stature;
+				body->stature = fake::standingStature(body->skeleton);
 			}
 			if (args.has("--then")) {
 				const std::string path = args.str("--then", "");
@@ -424,9 +430,8 @@ int main(int argc, char **argv)
 			char buf[256];
 			o << "{\"format\":\"doppel-fake-info\",\"version\":1";
 			if (body) {
-				std::snprintf(buf, sizeof buf, ",\"body\":{\"name\":\"%s\",\"stature\":%.4f}", body->name.c_str(),
-					      body->stature);
-				o << buf;
+				std::snprintf(buf, sizeof buf, ",\"stature\":%.4f}", body->stature);
+				o << ",\"body\":{\"name\":" << nlohmann::json(body->name).dump() << buf;
 			}
 			std::snprintf(buf, sizeof buf, ",\"frame_time\":%.9f,\"frames\":%d", dt, frames);
 			o << buf;

@@ -11,7 +11,6 @@
 #include "io/bvh.hpp"
 #include "io/input_error.hpp"
 #include "io/json_util.hpp"
-#include "model/body_shape.hpp"
 
 namespace doppel::fake {
 
@@ -48,6 +47,21 @@ void chainTips(Skeleton &s)
 }
 
 } // namespace
+
+double standingStature(const Skeleton &s)
+{
+	// As doppel-fake stands a body: each leg straight under its hip (the
+	// bones' lengths, whatever angle the rest pose gives them), the toe
+	// joint on the floor, the trunk and head as in the rest pose; the two
+	// sides averaged.
+	double legs = 0.0;
+	for (int side = 0; side < 2; ++side) {
+		const int th = kLThigh + 4 * side;
+		legs += 0.5 * (-s.offset[th].y + glm::length(s.offset[th + 1]) + glm::length(s.offset[th + 2]) -
+			       s.offset[th + 3].y);
+	}
+	return legs + s.offset[kAbdomen].y + s.offset[kChest].y + s.offset[kHead].y + s.tip[kHead].y;
+}
 
 Body syntheticBody(uint64_t seed)
 {
@@ -99,13 +113,11 @@ Body syntheticBody(uint64_t seed)
 		s.tip[th + 3] *= toes;
 	}
 	chainTips(s);
-	double h = 0.0;
-	bodyShapeOf(s, &h);
-	scaleSkeleton(s, stature / h);
+	scaleSkeleton(s, stature / standingStature(s));
 	Body b;
 	b.name = "synthetic:" + std::to_string(seed);
 	b.skeleton = s;
-	bodyShapeOf(b.skeleton, &b.stature);
+	b.stature = standingStature(s);
 	return b;
 }
 
@@ -117,11 +129,10 @@ Body bvhBody(const std::string &path, const io::JointMap &map, const std::string
 	Body b;
 	b.name = name.empty() ? path : name;
 	b.skeleton = clip.skeleton();
-	try {
-		bodyShapeOf(b.skeleton, &b.stature);
-	} catch (const std::invalid_argument &e) {
-		throw io::InputError(path + ": " + e.what());
-	}
+	b.stature = standingStature(b.skeleton);
+	if (!(b.stature > 0.5) || !(b.stature < 3.0))
+		throw io::InputError(path + ": not a standing body: the head's tip is " + std::to_string(b.stature) +
+				     " m above the toes in the rest pose (at the joint map's scale)");
 	return b;
 }
 

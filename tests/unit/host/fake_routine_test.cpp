@@ -312,6 +312,27 @@ TEST(RoutinePerformer, StepsTimesAndVariants)
 	EXPECT_NE(full.duration(), fake::RoutinePerformer(b.skeleton, {}, 4).duration());
 	EXPECT_EQ(fake::routineVariantName(fake::parseRoutineVariant("partial=head,skip=arms,bent-knees")),
 		  "partial=head,skip=arms,bent-knees");
+	// Strangers: every step but the first is sometimes skipped or partial;
+	// bent limbs happen; the quick start is never drawn.
+	std::array<int, solve::kRoutineStepCount> skips{}, partials{};
+	int bentArms = 0, bentKnees = 0;
+	for (uint64_t seed = 1; seed <= 400; ++seed) {
+		const fake::RoutineVariant v = fake::strangerVariant(seed);
+		EXPECT_FALSE(v.quick);
+		for (int i = 0; i < solve::kRoutineStepCount; ++i) {
+			skips[i] += v.how[i] == fake::StepHow::Skipped;
+			partials[i] += v.how[i] == fake::StepHow::Partial;
+		}
+		bentArms += v.bentArms;
+		bentKnees += v.bentKnees;
+	}
+	EXPECT_EQ(skips[0] + partials[0], 0);
+	for (int i = 1; i < solve::kRoutineStepCount; ++i) {
+		EXPECT_GT(skips[i], 15) << i;
+		EXPECT_GT(partials[i], 20) << i;
+	}
+	EXPECT_GT(bentArms, 80);
+	EXPECT_GT(bentKnees, 80);
 	for (const char *bad : {"", "skip=neck", "skip", "lazy", "partial=", "bent-arms,,x"})
 		EXPECT_THROW(fake::parseRoutineVariant(bad), std::invalid_argument) << bad;
 }
@@ -419,4 +440,20 @@ TEST(RoutineTake, ThenAClipRetargeted)
 	fake::RoutineTake alone(b.skeleton, {}, 5, nullptr, 100.0);
 	EXPECT_LT(alone.clipStart(), 0.0);
 	EXPECT_EQ(alone.clipFirstFrame(), alone.frameCount());
+}
+
+TEST(Bodies, TrueStatureIsTheStandingVertexHeight)
+{
+	// What a tape measure gives in doppel-fake's booth: the head's tip over
+	// the floor while the routine's performer stands still (its legs at
+	// 99.5 % of their length: a few millimetres lower).
+	const io::JointMap map = cmuMap();
+	for (const char *spec : {"synthetic:1001", "synthetic:1005", "cmu:02_06", "cmu-clip:16_47"}) {
+		const fake::Body b = fake::bodyFromSpec(spec, map, "data");
+		fake::RoutinePerformer r(b.skeleton, fake::parseRoutineVariant("quick"), 1);
+		const model::Pose p = poseAt(r, 0.5);
+		const double vertex = (p.position[model::kHead] + p.rotation[model::kHead] * b.skeleton.tip[model::kHead]).y;
+		EXPECT_LT(vertex, b.stature) << spec;
+		EXPECT_GT(vertex, b.stature - 0.012) << spec;
+	}
 }

@@ -60,13 +60,13 @@ doppel_add_gtest(host_calibration_test SOURCES calibration_test.cpp LIBS doppel:
 # Issue 12's acceptance bars the performer calibration meets on the held-out
 # bodies (data/bodies/split.json), gated on a subset that runs in about 30 s:
 # 2 CMU + 2 synthetic held-out bodies, a walk, a turn-free walk and boxing,
-# drawn placements, 1 mm noise. Full routine: pooled median <= 2.5 cm; quick
-# start: pooled median <= 4 cm. (The p95 bars, the per-group medians and the
-# stature bar are not met on the whole held-out half: figures in the commit
-# messages, not gated.)
+# drawn placements, 1 mm noise. Full routine: pooled median <= 2.5 cm and
+# every run's stature within 1.5 %; quick start: pooled median <= 4 cm. (The
+# p95 bars and the elbows' median are not met on the whole held-out half:
+# figures in host/src/solve/README.md, not gated.)
 add_test(NAME host_calibration_accuracy_test
   COMMAND $<TARGET_FILE:doppel-eval-calibration> --half held-out --cmu 2 --synthetic 2
           --clips 16_47,08_04,13_18 --jobs 2 --report-stature
-          --max-median-cm 2.5 --quick-max-median-cm 4
+          --max-median-cm 2.5 --max-stature-pct 1.5 --quick-max-median-cm 4
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(host_calibration_accuracy_test PROPERTIES TIMEOUT 180 LABELS host)

@@ -325,9 +325,8 @@ TEST(RoutineCalibration, FullRoutineUsesEveryMeasuringStep)
 		EXPECT_TRUE(r.shoulderFitted[0] && r.shoulderFitted[1]) << r.summary();
 		EXPECT_EQ(r.hip[0].source, solve::EstimateSource::Combined);
 		EXPECT_EQ(r.statureEstimate.source, solve::EstimateSource::Measured);
-		// Within 3 % (the routine performer stands its toe joints on the
-		// floor, 1.2 % of the stature lower than the stature counts them).
-		EXPECT_NEAR(r.statureEstimate.value, h, 0.03 * h) << r.summary();
+		// Within issue 12's 1.5 %.
+		EXPECT_NEAR(r.statureEstimate.value, h, 0.015 * h) << r.summary();
 		// The squat is seen but cannot measure (no marker on the shins).
 		EXPECT_FALSE(stepOf(r, S::Squat).used);
 		EXPECT_FALSE(stepOf(r, S::Squat).note.empty());

@@ -693,9 +693,21 @@ PerformerModel calibrateFrames(const std::vector<CalibrationFrame> &frames, cons
 			for (const CF *f : stand)
 				if (f->hasMarker[CF::kLFootMarker + side])
 					d.push_back(glm::length(ankleOf(*f, side) - hipWorld(*f)));
+			// A relaxed stance keeps the knees a little bent (10-15 deg:
+			// 0.5-1 % short), and without the leg swings (whose sphere
+			// measures the leg) any frame with the foot flat reaching
+			// further says so: the longest flat-foot distance (+1.5 %, as
+			// for play) is a floor. (A walk after an idle start: the idle
+			// knees measured the legs short and the walk detector stopped
+			// late.)
+			std::vector<double> flatD;
+			for (const CF *f : samples)
+				if (f->hasMarker[CF::kLFootMarker + side] && f->marker[CF::kLFootMarker + side].y <= flatY + 0.01)
+					flatD.push_back(glm::length(ankleOf(*f, side) - hipWorld(*f)));
 			if (d.size() >= 20)
-				standLeg = Estimate{percentileOf(d, 0.5), 0.015,
-						    hipFit[side] ? EstimateSource::Measured : EstimateSource::Combined};
+				standLeg = Estimate{std::max(percentileOf(d, 0.5) * options.standingKneeCorrection,
+							     hipFit[side] ? 0.0 : percentileOf(flatD, options.percentile) * options.legBentCorrection),
+						    0.015, hipFit[side] ? EstimateSource::Measured : EstimateSource::Combined};
 		}
 		if (hipFit[side]) {
 			// The sphere runs through the ankles: its radius is the leg,

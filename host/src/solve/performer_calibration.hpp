@@ -71,6 +71,9 @@ struct CalibrationOptions {
 	// at mid-stance), so the longest flat-foot hip-ankle distance is short of
 	// the leg by about 1.5 %: 2 cos(10 deg) = 1.97 for two equal bones of 1.
 	double legBentCorrection = 1.015;
+	// Standing relaxed the knees are still flexed 10-15 deg: the standing
+	// hip-to-ankle distance is short of the leg by 0.5-1 %.
+	double standingKneeCorrection = 1.0075;
 	// Prior arm length (shoulder to wrist joint centres) per stature; 0 =
 	// the prior body shape's upper arm + forearm (CMU mean 0.320 H,
 	// Winter 0.332 H).

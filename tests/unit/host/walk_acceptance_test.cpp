@@ -66,7 +66,9 @@ std::vector<Frame> run(const fake::Take &take, uint64_t seed, std::vector<std::a
 	so.occlusionRate = 0.05;
 	so.seed = seed;
 	so.blackouts = std::move(blackouts);
-	fake::MarkerSynth synth(ms, so);
+	// The markers at their nominal places on this body (the cap on the top
+	// of its head: booth13's above_vertex_m).
+	fake::MarkerSynth synth(solve::placedOnBody(ms, take.skeleton()), so);
 	const int n = static_cast<int>(take.duration() * kFps);
 	std::vector<solve::MarkerFrame> frames;
 	frames.reserve(n);

@@ -113,6 +113,34 @@ std::optional<SphereFit> fitSphere(const std::vector<Vec3> &pts)
 	f.radius = r;
 	f.rms = rmsOf(pts, f.centre, r);
 	f.points = static_cast<int>(pts.size());
+	// Covariance: rms^2 (J^T J)^-1, by solving for each unit vector.
+	{
+		double N[4][4] = {};
+		for (const Vec3 &p0 : pts) {
+			const Vec3 d = p0 - f.centre;
+			const double len = glm::length(d);
+			if (len < 1e-12)
+				continue;
+			const Vec3 u = d / len;
+			const double J[4] = {-u.x, -u.y, -u.z, -1.0};
+			for (int i = 0; i < 4; ++i)
+				for (int j = 0; j < 4; ++j)
+					N[i][j] += J[i] * J[j];
+		}
+		const double dof = std::max(1.0, static_cast<double>(pts.size()) - 4.0);
+		const double var = f.rms * f.rms * static_cast<double>(pts.size()) / dof;
+		double sig[4];
+		for (int k = 0; k < 4; ++k) {
+			double A[4][4], e[4] = {0, 0, 0, 0}, x[4];
+			for (int i = 0; i < 4; ++i)
+				for (int j = 0; j < 4; ++j)
+					A[i][j] = N[i][j];
+			e[k] = 1.0;
+			sig[k] = solve4(A, e, x) ? std::sqrt(std::max(0.0, var * x[k])) : 1e9;
+		}
+		f.centreSigma = Vec3(sig[0], sig[1], sig[2]);
+		f.radiusSigma = sig[3];
+	}
 	return f;
 }
 
@@ -195,6 +223,17 @@ double outOfPlane(const std::vector<Vec3> &pts)
 
 } // namespace
 
+ShoulderFitOptions hipFitOptions()
+{
+	ShoulderFitOptions o;
+	o.straightShare = 0.97;
+	o.minSpread = 0.06;
+	o.minDepth = 0.01;
+	o.maxRms = 0.012;
+	o.maxFromPrior = 0.15;
+	return o;
+}
+
 std::optional<SphereFit> fitShoulderCentre(const std::vector<Vec3> &hands, const Vec3 &prior,
 					   const ShoulderFitOptions &o)
 {
@@ -208,8 +247,10 @@ std::optional<SphereFit> fitShoulderCentre(const std::vector<Vec3> &hands, const
 	for (int pass = 0; pass < 2; ++pass) {
 		const double share = pass == 0 ? std::min(o.straightShare, o.firstPassShare) : o.straightShare;
 		std::vector<Vec3> pts = straightArmPoints(hands, centre, share);
-		if (static_cast<int>(pts.size()) < o.minPoints || narrowSpread(pts, centre) < o.minSpread ||
-		    outOfPlane(pts) < o.minDepth)
+		// The spread and depth are judged on the final selection: from a
+		// prior a few centimetres off, the loose first one can look narrow.
+		if (static_cast<int>(pts.size()) < o.minPoints ||
+		    (pass == 1 && (narrowSpread(pts, centre) < o.minSpread || outOfPlane(pts) < o.minDepth)))
 			return std::nullopt;
 		// Fit; drop points well inside (a bent elbow), refit.
 		for (int round = 0; round < 3; ++round) {

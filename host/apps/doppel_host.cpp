@@ -268,7 +268,9 @@ std::vector<solve::MarkerFrame> offlineFrames(const std::string &input, const so
 			syn.blackouts = take->blackouts();
 			seconds = take->duration();
 		}
-		fake::MarkerSynth synth(set, syn);
+		// The markers at their nominal places on this body (the cap on the
+		// top of its head).
+		fake::MarkerSynth synth(solve::placedOnBody(set, take ? take->skeleton() : perf.skeleton()), syn);
 		const double fps = 100.0;
 		const int n = std::max(1, static_cast<int>(seconds * fps));
 		for (int i = 0; i < n; ++i) {
@@ -284,7 +286,7 @@ std::vector<solve::MarkerFrame> offlineFrames(const std::string &input, const so
 	if (ext == ".bvh") {
 		io::JointMap map = io::loadJointMap(args.str("--jointmap", cli::dataPath("jointmaps/cmu.json")));
 		io::MappedClip clip(io::loadBvh(input), map, input);
-		fake::MarkerSynth synth(set, syn);
+		fake::MarkerSynth synth(solve::placedOnBody(set, clip.skeleton()), syn);
 		for (int i = 0; i < clip.frameCount(); ++i)
 			frames.push_back(synth.frame(clip.pose(i), i, i * clip.frameTime()));
 		if (frames.empty())

@@ -54,7 +54,7 @@ std::vector<solve::MarkerFrame> performerFrames(fake::Script script, double seco
 	fake::SynthOptions syn;
 	syn.noiseMm = 1.0;
 	syn.seed = seed;
-	fake::MarkerSynth synth(markerSet(), syn);
+	fake::MarkerSynth synth(solve::placedOnBody(markerSet(), perf.skeleton()), syn); // the cap on this head
 	std::vector<solve::MarkerFrame> out;
 	for (int i = 0; i < int(seconds * 100); ++i)
 		out.push_back(synth.frame(model::forwardKinematics(perf.skeleton(), perf.posture(i / 100.0)), i, i / 100.0));

@@ -132,22 +132,15 @@ void AvatarController::reset(double t, const Target &input)
 	havePrevWalk_ = false;
 }
 
-// Horizontal velocity of the centre of mass of @s (a 1 ms finite step).
-Vec3 AvatarController::comVelocity(const CharacterState &s) const
-{
-	constexpr double h = 1e-3;
-	const Vec3 c0 = centreOfMass(skel_, forwardKinematics(skel_, s.posture));
-	const Vec3 c1 = centreOfMass(skel_, forwardKinematics(skel_, integratePosture(s.posture, s.velocity, h)));
-	return Vec3((c1.x - c0.x) / h, 0.0, (c1.z - c0.z) / h);
-}
-
 void AvatarController::impact(const Impact &hit)
 {
-	const Vec3 v0 = comVelocity(status_.state);
 	applyImpact(status_.state, skel_, hit);
-	// What the impact alone did to the XcoM (eq. 4: the CoM's velocity
-	// change times sqrt(l / g)); balanceLost() judges against it.
-	const Vec3 shift = (comVelocity(status_.state) - v0) * std::sqrt(leg_ / kGravity);
+	// What the impact alone does to the XcoM: eq. 4 on the CoM's velocity
+	// change, which for any impulse on a free body is J / m (the response
+	// model's own velocity change of a light limb can be far larger);
+	// balanceLost() judges against it.
+	const Vec3 dv = hit.direction * (hit.impulse / skel_.mass);
+	const Vec3 shift = Vec3(dv.x, 0.0, dv.z) * std::sqrt(leg_ / kGravity);
 	impactShift_ = r_.type == ReactionType::kA ? impactShift_ + shift : shift;
 	++status_.impacts;
 	if (status_.walking) { // an impact ends the walk; track the player from here

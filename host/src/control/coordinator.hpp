@@ -104,7 +104,7 @@ struct ControllerOptions {
 	double contactHeight = 0.05; // m, support polygon
 	// The impact must make the loss of balance: the XcoM must be this much
 	// further out of the support polygon than it would be without the
-	// impact's shift of it (eq. 4 on the CoM's velocity change). So a walk's
+	// impact's shift of it (eq. 4 on the CoM's velocity change J / m). So a walk's
 	// own momentum is no fall, and a push that moves the XcoM less than this
 	// is recovered in place (the ankle and hip strategies' margin).
 	double lostMargin = 0.04; // m
@@ -194,7 +194,6 @@ private:
 	// The XcoM is out of the support polygon and the impact put it there
 	// (see lostMargin).
 	bool balanceLost() const;
-	Vec3 comVelocity(const CharacterState &s) const;
 	void reanchor(const Target &captureInput, bool releaseFeet = true);
 	bool updateWalk(const Target &capture, Target *walkTarget);
 	Target placeInput(const Target &capture) const;

@@ -102,6 +102,9 @@ doppel_add_library(control_files
   SOURCES src/control/library_files.cpp
   PUBLIC_INCLUDE ${HOST_SRC}
   LIBS doppel::control doppel::io)
+# Scripted hits (HITS.jsonl, doppel-host --hits), issue 14.
+doppel_add_fuzzer(fuzz_hits SOURCES fuzz/fuzz_hits.cpp LIBS doppel::control_files
+  CORPUS ${PROJECT_SOURCE_DIR}/tests/fuzz-corpus/hits)
 add_executable(doppel-host apps/doppel_host.cpp)
 target_link_libraries(doppel-host PRIVATE doppel::control_files doppel::control doppel::fake doppel::io doppel::solve doppel::model)
 target_compile_definitions(doppel-host PRIVATE DOPPEL_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

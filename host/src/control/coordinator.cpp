@@ -301,7 +301,6 @@ void AvatarController::updateReaction(double t, const Target &capture)
 			phase = t < r_.p2 ? Phase::k1 : t < r_.p3 ? Phase::k2 : Phase::k3;
 			break;
 		}
-		[[fallthrough]];
 	}
 	}
 	if (r_.standingUp) {

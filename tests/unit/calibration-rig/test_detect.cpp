@@ -96,7 +96,6 @@ TEST(CalibDetect, CornerOrderConventionAndAccuracy)
 	const TagFamily fam(board.spec.family);
 	const CameraModel cam = testCamera();
 	Detector det(board.spec.family);
-	ErrStats allRaw, allRef;
 	double sumRawRadial = 0, sumRefRadial = 0;
 	int views = 0;
 	for (const auto &v : kViews) {

@@ -324,10 +324,10 @@ int cmdSolve(const Args &a)
 	if (a.has("serial"))
 		for (const auto &s : a.opts.at("serial")) {
 			const auto eq = s.find('=');
+			// Named: strtol's end pointer must point into a live string.
+			const std::string idText = eq == std::string::npos ? std::string() : s.substr(0, eq);
 			char *end = nullptr;
-			const long id = eq == std::string::npos
-			                        ? -1
-			                        : std::strtol(s.substr(0, eq).c_str(), &end, 10);
+			const long id = eq == std::string::npos ? -1 : std::strtol(idText.c_str(), &end, 10);
 			if (eq == std::string::npos || eq == 0 || *end || id < 0 || id > 255)
 				throw Error("solve: --serial: expected ID=SERIAL with ID 0..255 (e.g. 0=M12345), "
 				            "got '" +

@@ -195,17 +195,6 @@ typedef int32_t vi4 __attribute__((vector_size(16)));
 
 static inline vf4 vsplat(float a) { return (vf4){ a, a, a, a }; }
 
-static inline vf4 vsqrt4(vf4 a)
-{
-#if defined(__SSE2__)
-	return (vf4)_mm_sqrt_ps((__m128)a);
-#elif defined(__ARM_NEON) && defined(__aarch64__)
-	return (vf4)vsqrtq_f32((float32x4_t)a);
-#else
-	return (vf4){ sqrtf(a[0]), sqrtf(a[1]), sqrtf(a[2]), sqrtf(a[3]) };
-#endif
-}
-
 /* 1 / sqrt(a) for a > 0 and 1 / a, to about 1e-7: the hardware estimate
  * and one Newton step (x86, ARM), exact elsewhere. */
 static inline vf4 vrsqrt4(vf4 a)
@@ -219,7 +208,7 @@ static inline vf4 vrsqrt4(vf4 a)
 	r = vmulq_f32(r, vrsqrtsq_f32(vmulq_f32((float32x4_t)a, r), r));
 	return (vf4)r;
 #else
-	return vsplat(1.0f) / vsqrt4(a);
+	return vsplat(1.0f) / (vf4){ sqrtf(a[0]), sqrtf(a[1]), sqrtf(a[2]), sqrtf(a[3]) };
 #endif
 }
 

@@ -111,8 +111,12 @@ int json_parse_document(const char *text, size_t len, const char *name, cJSON **
 	char path[128] = "";
 	int too_many = 0;
 
+	size_t lead = 0;
 	*root = NULL;
-	if (strspn(text, " \t\r\n") >= len)
+	/* text need not end in a NUL: never read past len. */
+	while (lead < len && (text[lead] == ' ' || text[lead] == '\t' || text[lead] == '\r' || text[lead] == '\n'))
+		lead++;
+	if (lead == len)
 		return json_fail(err, errlen, name, "(document)", "empty file");
 	*root = cJSON_ParseWithLengthOpts(text, len, &end, 0);
 	if (!*root)
